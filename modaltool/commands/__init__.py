@@ -1,0 +1,1 @@
+"""Sub-commands of the ``modaltool`` CLI, one module each (registered in :mod:`modaltool.cli`)."""

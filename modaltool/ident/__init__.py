@@ -1,0 +1,1 @@
+"""Modal parameter estimation: pLSCF poles, stabilization, automatic selection, LSFD shapes."""

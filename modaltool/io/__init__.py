@@ -1,0 +1,1 @@
+"""Readers and writers: UFF (via pyuff) and CSV (via pandas), converted to FRFSet in one place."""
