@@ -1,0 +1,53 @@
+"""Render the CLI reference (docs/cli.md) from the argument parser, so it cannot drift.
+
+``python -m modaltool.clidoc > docs/cli.md`` regenerates it; a test compares the file with
+the parser.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def render_cli_reference() -> str:
+    """Markdown text of every command's ``--help``, in registration order."""
+    from .cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    parts = [
+        "# CLI reference",
+        "",
+        "Generated from the argument parser by `python -m modaltool.clidoc > docs/cli.md`;",
+        "`tests/test_docs.py` fails when this file and the parser disagree.",
+        "Every command also takes the common options `--json`, `--workspace DIR`, `--svg`,",
+        "`--quiet` and `--debug`. Exit codes: 0 success, 2 bad input or a missing result,",
+        "3 internal error, 130 interrupted.",
+        "",
+        "```text",
+        _help(parser),
+        "```",
+    ]
+    for name, p in sub.choices.items():
+        parts += ["", f"## `modaltool {name}`", "", "```text", _help(p), "```"]
+    return "\n".join(parts) + "\n"
+
+
+def _help(parser: argparse.ArgumentParser) -> str:
+    # A fixed width keeps the text independent of the terminal it is generated in.
+    import os
+
+    old = os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = "100"
+    try:
+        return parser.format_help().rstrip()
+    finally:
+        if old is None:
+            del os.environ["COLUMNS"]
+        else:
+            os.environ["COLUMNS"] = old
+
+
+if __name__ == "__main__":
+    sys.stdout.write(render_cli_reference())
