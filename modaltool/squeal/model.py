@@ -82,6 +82,7 @@ class SquealParameters:
         return replace(self, **changes)
 
     def to_dict(self) -> dict[str, float]:
+        """The parameters by field name, SI units (angles in degrees)."""
         return asdict(self)
 
     def arrays(self) -> dict[str, Any]:

@@ -1,0 +1,71 @@
+"""Docs stay true: numpydoc Parameters sections match signatures; docs/cli.md matches the parser."""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import pkgutil
+import re
+from pathlib import Path
+
+import pytest
+
+import modaltool
+from modaltool.clidoc import render_cli_reference
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _public_callables():
+    for info in pkgutil.walk_packages(modaltool.__path__, "modaltool."):
+        if ".commands." in info.name:
+            continue
+        module = importlib.import_module(info.name)
+        for name, obj in vars(module).items():
+            if name.startswith("_") or getattr(obj, "__module__", None) != module.__name__:
+                continue
+            if inspect.isfunction(obj):
+                yield f"{info.name}.{name}", obj
+            elif inspect.isclass(obj):
+                for meth_name, meth in vars(obj).items():
+                    if inspect.isfunction(meth) and not meth_name.startswith("_"):
+                        yield f"{info.name}.{name}.{meth_name}", meth
+
+
+def _documented_parameters(doc: str) -> list[str] | None:
+    match = re.search(r"\n\s*Parameters\n\s*-{5,}\n(.*?)(\n\s*\n\s*[A-Z][a-z]+\n\s*-{5,}|\Z)", doc, re.S)
+    if not match:
+        return None
+    block = match.group(1)
+    lines = block.splitlines()
+    indent = min(len(l) - len(l.lstrip()) for l in lines if l.strip())
+    names = []
+    for line in lines:
+        if line.strip() and len(line) - len(line.lstrip()) == indent:
+            head = line.strip().split(" : ")[0]
+            names += [n.strip().lstrip("*") for n in head.split(",")]
+    return names
+
+
+CALLABLES = sorted(_public_callables(), key=lambda item: item[0])
+
+
+@pytest.mark.parametrize("qualname, func", CALLABLES, ids=[q for q, _ in CALLABLES])
+def test_docstring_parameters_match_signature(qualname, func):
+    doc = inspect.getdoc(func) or ""
+    documented = _documented_parameters("\n" + doc)
+    if documented is None:
+        return  # short docstrings without a Parameters section are allowed
+    params = [p for p in inspect.signature(func).parameters if p not in ("self", "cls")]
+    missing = [p for p in documented if p not in params]
+    assert not missing, f"{qualname} documents {missing} which are not in its signature {params}"
+
+
+def test_every_public_function_has_a_docstring():
+    undocumented = [q for q, f in CALLABLES if not inspect.getdoc(f)]
+    assert not undocumented, f"public functions without docstring: {undocumented}"
+
+
+def test_cli_reference_is_current():
+    text = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
+    assert text == render_cli_reference(), "docs/cli.md is stale: run python -m modaltool.clidoc > docs/cli.md"
