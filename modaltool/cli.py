@@ -58,6 +58,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def run_command(argv: Sequence[str], console: Console) -> dict:
+    """Parse ``argv`` as one sub-command and run it, returning its result (errors propagate).
+
+    ``modaltool demo`` chains commands through this, so each step is exactly what a user
+    typing the command would get.
+    """
+    args = build_parser().parse_args(list(argv))
+    return args._module.run(args, console)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit code."""
     parser = build_parser()
