@@ -1,0 +1,192 @@
+"""CEA studies: classification, stability maps, root locus, thresholds, against known truth."""
+
+import numpy as np
+import pytest
+
+from modaltool.errors import DimensionError, ParameterError
+from modaltool.squeal.model import TEOH2013, state_matrix, system_matrices
+from modaltool.squeal.sweep import (
+    Stability,
+    classify,
+    cop_map,
+    damping_for_ratio,
+    eigenvalues,
+    grid_axis,
+    model_arguments,
+    root_locus,
+    stability,
+    stability_fields,
+    stability_from_fields,
+    stability_map,
+    stability_threshold,
+)
+
+
+def _direct_eigs(params, mu):
+    return np.linalg.eigvals(state_matrix(*system_matrices(**params.arrays(), mu=mu)))
+
+
+class TestEigenvalues:
+    def test_batched_equals_one_by_one(self):
+        theta1 = np.array([35.0, 60.0, 120.0])
+        batched = eigenvalues(TEOH2013, theta1_deg=theta1[:, None], mu=np.array([0.2, 0.5])[None, :])
+        for i, t in enumerate(theta1):
+            for j, mu in enumerate([0.2, 0.5]):
+                one = _direct_eigs(TEOH2013.with_values(theta1_deg=t), mu)
+                np.testing.assert_allclose(np.sort_complex(batched[i, j]), np.sort_complex(one), rtol=1e-12)
+
+    def test_reference_frequencies_at_mu0(self):
+        # squeal-model.md: undamped 1719.9 / 2277.9 Hz; damped frequencies slightly lower
+        ev = eigenvalues(TEOH2013, mu=0.0, c1=0.0, c2=0.0)
+        f = np.sort(np.abs(ev.imag))[::2] / (2 * np.pi)
+        np.testing.assert_allclose(f, [1719.9, 2277.9], atol=0.05)
+
+    def test_caller_overrides_untouched(self):
+        theta = np.array([35.0, 90.0])
+        keep = theta.copy()
+        eigenvalues(TEOH2013, theta1_deg=theta)
+        np.testing.assert_array_equal(theta, keep)
+
+    def test_unknown_variable(self):
+        with pytest.raises(ParameterError, match=r"unknown study variable\(s\) \['k5'\]"):
+            eigenvalues(TEOH2013, k5=1.0)
+
+    def test_out_of_range(self):
+        with pytest.raises(ParameterError, match=r"theta1_deg=200.0 deg is outside"):
+            eigenvalues(TEOH2013, theta1_deg=np.array([35.0, 200.0]))
+
+    def test_not_broadcastable(self):
+        with pytest.raises(DimensionError, match="do not broadcast"):
+            eigenvalues(TEOH2013, mu=np.zeros(3), k3=np.full(4, 1e8))
+
+    def test_zeta_and_c_conflict(self):
+        with pytest.raises(ParameterError, match="either zeta or c1/c2"):
+            eigenvalues(TEOH2013, zeta=0.05, c1=100.0)
+
+
+class TestDampingRatio:
+    def test_zeta_sets_coordinate_ratio(self):
+        kw, _ = model_arguments(TEOH2013, {"zeta": 0.04})
+        k11 = 65e6 + 790e6 * np.sin(np.deg2rad(35)) ** 2 + 480e6 * np.sin(np.deg2rad(115)) ** 2
+        assert kw["c1"] == pytest.approx(2 * 0.04 * np.sqrt(4.3 * k11), rel=1e-12)
+
+    def test_close_to_modal_damping(self):
+        # at mu = 0 the coordinate ratio of the reference dampers is within 3 % of the modal 1.50 / 1.18 %
+        a = TEOH2013.arrays()
+        c1, c2 = damping_for_ratio(1.0, a["m"], a["k1"], a["k2"], a["k3"], a["k4"], a["theta1"], a["theta2"])
+        assert TEOH2013.c1 / c1 == pytest.approx(0.0150, rel=0.03)
+        assert TEOH2013.c2 / c2 == pytest.approx(0.0118, rel=0.03)
+
+    def test_contact_scale(self):
+        kw, _ = model_arguments(TEOH2013, {"contact_scale": 0.5})
+        assert kw["k3"] == 395e6 and kw["k4"] == 240e6
+
+
+class TestClassify:
+    def test_flutter_and_divergence(self):
+        eigs = np.array([
+            [-1 + 5j, -1 - 5j, 2 + 3j, 2 - 3j],  # flutter at 3 rad/s
+            [3.0 + 0j, -3.0 + 0j, -1 + 2j, -1 - 2j],  # divergence
+            [-1 + 2j, -1 - 2j, -2 + 0j, -4 + 0j],  # stable
+        ])
+        s = classify(eigs)
+        np.testing.assert_array_equal(s.flutter, [True, False, False])
+        np.testing.assert_array_equal(s.divergence, [False, True, False])
+        np.testing.assert_allclose(s.frequency_hz, [3 / (2 * np.pi), 0.0, 2 / (2 * np.pi)])
+        np.testing.assert_allclose(s.max_real_part, [2.0, 3.0, -1.0])
+        assert (s.n_flutter, s.n_divergence) == (1, 1)
+
+    def test_real_divergence_from_model(self):
+        # negative stiffness determinant -> real positive eigenvalue, classified divergence
+        m = cop_map(TEOH2013, 0.5)
+        s = m.stability
+        k = np.flatnonzero(s.divergence.ravel())[0]
+        i, j = np.unravel_index(k, s.divergence.shape)
+        ev = _direct_eigs(TEOH2013.with_values(theta1_deg=m.x[i], theta2_deg=m.y[j]), 0.5)
+        lead = ev[np.argmax(ev.real)]
+        assert lead.real > 0 and lead.imag == 0
+
+
+class TestRootLocus:
+    def test_critical_mu_reference(self):
+        # squeal-model.md: mu_c = 0.4314 with the unstable mode at 2012.6 Hz
+        rl = root_locus(TEOH2013, np.linspace(0.0, 0.6, 61))
+        assert rl.critical_mu == pytest.approx(0.4314, abs=5e-5)
+        s = stability(TEOH2013, mu=rl.critical_mu)
+        assert abs(s.max_real_part) < 1e-6
+        assert s.frequency_hz == pytest.approx(2012.6, abs=0.05)
+
+    def test_frequencies_ascending_and_at_mu0(self):
+        rl = root_locus(TEOH2013, [0.0, 0.1])
+        assert np.all(rl.frequency_hz[:, 0] <= rl.frequency_hz[:, 1])
+        # damped natural frequencies at mu = 0
+        np.testing.assert_allclose(rl.frequency_hz[0], [1719.7, 2277.7], atol=0.1)
+        assert rl.real_part.shape == (2, 2) and np.all(rl.real_part < 0)
+
+    def test_stable_sweep_has_no_critical_mu(self):
+        assert root_locus(TEOH2013, np.linspace(0.0, 0.4, 5)).critical_mu is None
+
+    def test_needs_ascending(self):
+        with pytest.raises(ParameterError, match="at least two ascending"):
+            root_locus(TEOH2013, [0.3, 0.2])
+
+
+class TestThreshold:
+    def test_no_sign_change(self):
+        with pytest.raises(ParameterError, match=r"no stability change of mu in \[0, 0.2\]"):
+            stability_threshold(TEOH2013, "mu", 0.0, 0.2)
+
+
+class TestCopMap:
+    def test_reference_point_unstable_at_mu_05(self):
+        m = cop_map(TEOH2013, 0.5)
+        assert m.stability.max_real_part.shape == (111, 111)
+        i, j = np.flatnonzero(m.x == 35.0)[0], np.flatnonzero(m.y == 115.0)[0]
+        assert m.stability.flutter[i, j]
+        # squeal frequency between the two coupled modes
+        assert 1720 < m.stability.frequency_hz[i, j] < 2278
+
+    def test_boundary_agrees_with_brentq(self):
+        # along theta1 = 35 deg the map changes sign between grid points: each brentq root must
+        # lie in the grid cell where the map flips, and linear interpolation of the max real part
+        # (error ~ h^2 f''/f', curvature is strong near coalescence) within a quarter of the 1 deg step
+        m = cop_map(TEOH2013, 0.5)
+        line = m.stability.max_real_part[0]
+        crossings = np.flatnonzero(np.sign(line[:-1]) != np.sign(line[1:]))
+        assert crossings.size >= 1
+        for c in crossings:
+            a, b = m.y[c], m.y[c + 1]
+            interp = a - line[c] * (b - a) / (line[c + 1] - line[c])
+            root = stability_threshold(TEOH2013, "theta2_deg", a, b, mu=0.5, theta1_deg=35.0)
+            assert a <= root <= b
+            assert abs(interp - root) < 0.25
+
+    def test_counts_match_fields(self):
+        s = cop_map(TEOH2013, 0.5, np.arange(35.0, 146.0, 5.0)).stability
+        assert s.n_flutter + s.n_divergence == np.count_nonzero(s.unstable)
+        assert not np.any(s.flutter & s.divergence)
+
+
+class TestGenericMap:
+    def test_mu_k3_map_matches_root_locus(self):
+        m = stability_map(TEOH2013, "mu", np.linspace(0.1, 0.5, 9), "k3", [790e6, 400e6])
+        # at the reference k3, unstable exactly for mu > mu_c = 0.4314
+        np.testing.assert_array_equal(m.stability.unstable[:, 0], m.x > 0.4314)
+
+    def test_same_axis_twice(self):
+        with pytest.raises(ParameterError, match="must differ"):
+            stability_map(TEOH2013, "mu", [0.1], "mu", [0.2])
+
+    def test_grid_axis(self):
+        np.testing.assert_allclose(grid_axis("mu", 0.1, 0.5, 5), [0.1, 0.2, 0.3, 0.4, 0.5])
+        with pytest.raises(ParameterError, match="need start < stop"):
+            grid_axis("mu", 0.5, 0.1, 5)
+        with pytest.raises(ParameterError, match="mu=-0.1"):
+            grid_axis("mu", -0.1, 0.5, 5)
+
+    def test_fields_round_trip(self):
+        pts = {"mu": np.array([0.3, 0.5]), "theta1_deg": np.array([35.0, 35.0])}
+        f = stability_fields(TEOH2013, pts, {"fixed": {"theta2_deg": 115.0}})
+        s = stability_from_fields(f, (2,))
+        assert isinstance(s, Stability)
+        np.testing.assert_array_equal(s.unstable, [False, True])
