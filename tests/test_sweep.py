@@ -5,15 +5,13 @@ import pytest
 
 from modaltool.errors import DimensionError, ParameterError
 from modaltool.squeal.model import TEOH2013, state_matrix, system_matrices
+from modaltool.squeal.cea import StabilityClass, critical_friction
 from modaltool.squeal.sweep import (
-    Stability,
-    classify,
     cop_map,
     damping_for_ratio,
     eigenvalues,
     grid_axis,
-    model_arguments,
-    root_locus,
+    model_overrides,
     stability,
     stability_fields,
     stability_from_fields,
@@ -41,6 +39,12 @@ class TestEigenvalues:
         f = np.sort(np.abs(ev.imag))[::2] / (2 * np.pi)
         np.testing.assert_allclose(f, [1719.9, 2277.9], atol=0.05)
 
+    def test_k2_alone_broadcasts(self):
+        # regression: an array of k2 only (k22 varies, k11 does not) used to fail in system_matrices
+        ev = eigenvalues(TEOH2013, k2=np.array([48e6, 96e6]), mu=0.3)
+        one = _direct_eigs(TEOH2013.with_values(k2=96e6), 0.3)
+        np.testing.assert_allclose(np.sort_complex(ev[1]), np.sort_complex(one), rtol=1e-12)
+
     def test_caller_overrides_untouched(self):
         theta = np.array([35.0, 90.0])
         keep = theta.copy()
@@ -66,7 +70,7 @@ class TestEigenvalues:
 
 class TestDampingRatio:
     def test_zeta_sets_coordinate_ratio(self):
-        kw, _ = model_arguments(TEOH2013, {"zeta": 0.04})
+        kw, _ = model_overrides(TEOH2013, {"zeta": 0.04})
         k11 = 65e6 + 790e6 * np.sin(np.deg2rad(35)) ** 2 + 480e6 * np.sin(np.deg2rad(115)) ** 2
         assert kw["c1"] == pytest.approx(2 * 0.04 * np.sqrt(4.3 * k11), rel=1e-12)
 
@@ -78,57 +82,30 @@ class TestDampingRatio:
         assert TEOH2013.c2 / c2 == pytest.approx(0.0118, rel=0.03)
 
     def test_contact_scale(self):
-        kw, _ = model_arguments(TEOH2013, {"contact_scale": 0.5})
+        kw, _ = model_overrides(TEOH2013, {"contact_scale": 0.5})
         assert kw["k3"] == 395e6 and kw["k4"] == 240e6
 
 
-class TestClassify:
-    def test_flutter_and_divergence(self):
-        eigs = np.array([
-            [-1 + 5j, -1 - 5j, 2 + 3j, 2 - 3j],  # flutter at 3 rad/s
-            [3.0 + 0j, -3.0 + 0j, -1 + 2j, -1 - 2j],  # divergence
-            [-1 + 2j, -1 - 2j, -2 + 0j, -4 + 0j],  # stable
-        ])
-        s = classify(eigs)
-        np.testing.assert_array_equal(s.flutter, [True, False, False])
-        np.testing.assert_array_equal(s.divergence, [False, True, False])
-        np.testing.assert_allclose(s.frequency_hz, [3 / (2 * np.pi), 0.0, 2 / (2 * np.pi)])
-        np.testing.assert_allclose(s.max_real_part, [2.0, 3.0, -1.0])
-        assert (s.n_flutter, s.n_divergence) == (1, 1)
-
-    def test_real_divergence_from_model(self):
-        # negative stiffness determinant -> real positive eigenvalue, classified divergence
+class TestStability:
+    def test_divergence_point_has_real_positive_eigenvalue(self):
         m = cop_map(TEOH2013, 0.5)
         s = m.stability
+        assert np.count_nonzero(s.divergence) > 0
         k = np.flatnonzero(s.divergence.ravel())[0]
         i, j = np.unravel_index(k, s.divergence.shape)
         ev = _direct_eigs(TEOH2013.with_values(theta1_deg=m.x[i], theta2_deg=m.y[j]), 0.5)
-        lead = ev[np.argmax(ev.real)]
-        assert lead.real > 0 and lead.imag == 0
+        assert np.any((ev.real > 0) & (ev.imag == 0))
 
+    def test_threshold_in_mu_is_critical_friction(self):
+        # squeal-model.md: mu_c = 0.4314; the generic threshold equals cea.critical_friction
+        mu_c = stability_threshold(TEOH2013, "mu", 0.4, 0.5)
+        assert mu_c == pytest.approx(0.4314, abs=5e-5)
+        assert mu_c == pytest.approx(critical_friction(TEOH2013).mu_c, abs=1e-9)
 
-class TestRootLocus:
-    def test_critical_mu_reference(self):
-        # squeal-model.md: mu_c = 0.4314 with the unstable mode at 2012.6 Hz
-        rl = root_locus(TEOH2013, np.linspace(0.0, 0.6, 61))
-        assert rl.critical_mu == pytest.approx(0.4314, abs=5e-5)
-        s = stability(TEOH2013, mu=rl.critical_mu)
-        assert abs(s.max_real_part) < 1e-6
-        assert s.frequency_hz == pytest.approx(2012.6, abs=0.05)
-
-    def test_frequencies_ascending_and_at_mu0(self):
-        rl = root_locus(TEOH2013, [0.0, 0.1])
-        assert np.all(rl.frequency_hz[:, 0] <= rl.frequency_hz[:, 1])
-        # damped natural frequencies at mu = 0
-        np.testing.assert_allclose(rl.frequency_hz[0], [1719.7, 2277.7], atol=0.1)
-        assert rl.real_part.shape == (2, 2) and np.all(rl.real_part < 0)
-
-    def test_stable_sweep_has_no_critical_mu(self):
-        assert root_locus(TEOH2013, np.linspace(0.0, 0.4, 5)).critical_mu is None
-
-    def test_needs_ascending(self):
-        with pytest.raises(ParameterError, match="at least two ascending"):
-            root_locus(TEOH2013, [0.3, 0.2])
+    def test_threshold_in_zeta(self):
+        z = stability_threshold(TEOH2013, "zeta", 0.01, 0.2, mu=0.5)
+        assert stability(TEOH2013, zeta=z * 1.001, mu=0.5).stable
+        assert not stability(TEOH2013, zeta=z * 0.999, mu=0.5).stable
 
 
 class TestThreshold:
@@ -142,9 +119,9 @@ class TestCopMap:
         m = cop_map(TEOH2013, 0.5)
         assert m.stability.max_real_part.shape == (111, 111)
         i, j = np.flatnonzero(m.x == 35.0)[0], np.flatnonzero(m.y == 115.0)[0]
-        assert m.stability.flutter[i, j]
+        assert m.stability.flutter[i, j] and not m.stability.divergence[i, j]
         # squeal frequency between the two coupled modes
-        assert 1720 < m.stability.frequency_hz[i, j] < 2278
+        assert 1720 < m.stability.flutter_frequency_hz[i, j] < 2278
 
     def test_boundary_agrees_with_brentq(self):
         # along theta1 = 35 deg the map changes sign between grid points: each brentq root must
@@ -163,15 +140,15 @@ class TestCopMap:
 
     def test_counts_match_fields(self):
         s = cop_map(TEOH2013, 0.5, np.arange(35.0, 146.0, 5.0)).stability
-        assert s.n_flutter + s.n_divergence == np.count_nonzero(s.unstable)
-        assert not np.any(s.flutter & s.divergence)
+        np.testing.assert_array_equal(s.stable, s.max_real_part <= 0)
+        np.testing.assert_array_equal(np.isnan(s.flutter_frequency_hz), ~s.flutter)
 
 
 class TestGenericMap:
-    def test_mu_k3_map_matches_root_locus(self):
+    def test_mu_k3_map_matches_critical_friction(self):
         m = stability_map(TEOH2013, "mu", np.linspace(0.1, 0.5, 9), "k3", [790e6, 400e6])
         # at the reference k3, unstable exactly for mu > mu_c = 0.4314
-        np.testing.assert_array_equal(m.stability.unstable[:, 0], m.x > 0.4314)
+        np.testing.assert_array_equal(~m.stability.stable[:, 0], m.x > 0.4314)
 
     def test_same_axis_twice(self):
         with pytest.raises(ParameterError, match="must differ"):
@@ -188,5 +165,5 @@ class TestGenericMap:
         pts = {"mu": np.array([0.3, 0.5]), "theta1_deg": np.array([35.0, 35.0])}
         f = stability_fields(TEOH2013, pts, {"fixed": {"theta2_deg": 115.0}})
         s = stability_from_fields(f, (2,))
-        assert isinstance(s, Stability)
-        np.testing.assert_array_equal(s.unstable, [False, True])
+        assert isinstance(s, StabilityClass)
+        np.testing.assert_array_equal(s.stable, [True, False])

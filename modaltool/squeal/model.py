@@ -144,7 +144,7 @@ def system_matrices(m, c1, c2, k1, k2, k3, k4, theta1, theta2, mu=0.0) -> tuple[
     m, c1, c2, mu = (np.asarray(v, dtype=float) for v in (m, c1, c2, mu))
     k11, k22, k12s = contact_stiffness(k1, k2, k3, k4, theta1, theta2)
     kfx, kfy = friction_stiffness(k3, k4, theta1, theta2)
-    shape = np.broadcast_shapes(m.shape, c1.shape, c2.shape, mu.shape, k11.shape, kfx.shape)
+    shape = np.broadcast_shapes(m.shape, c1.shape, c2.shape, mu.shape, k11.shape, k22.shape, k12s.shape, kfx.shape, kfy.shape)
     zeros = np.zeros(shape)
     M = np.empty(shape + (2, 2))
     M[..., 0, 0], M[..., 1, 1], M[..., 0, 1], M[..., 1, 0] = m + zeros, m + zeros, zeros, zeros

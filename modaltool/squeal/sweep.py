@@ -12,14 +12,16 @@ that replaces the parameter of the same name at every point. Study variables are
   damping ratio (Teoh 2013 values: 1.46 % / 1.15 % coordinate vs 1.50 % / 1.18 % modal),
 - ``contact_scale``: factor on both contact stiffnesses ``k3, k4``.
 
-CEA studies are evaluated for all points at once (batched eigenvalues of ``(..., 4, 4)`` state
-matrices). Classification of the least stable eigenvalue (largest real part) follows the paper:
-*flutter* is a complex pair with positive real part (squeal, at ``Im / 2 pi``); *divergence* is a
-real eigenvalue > 0 (a static instability, not squeal).
+CEA studies are evaluated for all points at once by :mod:`modaltool.squeal.cea` (batched
+eigenvalues of ``(..., 4, 4)`` state matrices) and classified as the paper does: *flutter* is a
+complex pair with positive real part (squeal, at ``Im / 2 pi``), *divergence* a real eigenvalue > 0
+(a static instability, not squeal). Transient studies use the batched integrator of
+:mod:`modaltool.squeal.transient` (verdict: grows into a limit cycle or decays).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Mapping
 
@@ -27,7 +29,9 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..errors import DimensionError, ParameterError
-from .model import PARAMETER_RANGES, SquealParameters, contact_stiffness, state_matrix, system_matrices
+from . import cea
+from .cea import StabilityClass
+from .model import PARAMETER_RANGES, SquealParameters, contact_stiffness
 
 #: Study variables that are not SquealParameters fields, with their range and unit.
 EXTRA_VARIABLES: dict[str, tuple[float, float, str]] = {
@@ -80,104 +84,60 @@ def damping_for_ratio(zeta, m, k1, k2, k3, k4, theta1, theta2) -> tuple[np.ndarr
     return 2 * zeta * np.sqrt(m * k11), 2 * zeta * np.sqrt(m * k22)
 
 
-def model_arguments(params: SquealParameters, overrides: Mapping[str, object]) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """Keyword arguments of :func:`system_matrices` and ``mu`` for ``params`` with ``overrides``.
+def model_overrides(params: SquealParameters, overrides: Mapping[str, object]) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Study variables turned into :class:`SquealParameters` field overrides and ``mu``.
+
+    ``zeta`` becomes ``c1, c2`` (:func:`damping_for_ratio`), ``contact_scale`` scales ``k3, k4``.
 
     Returns
     -------
-    kwargs : dict of str to ndarray
-        ``m, c1, c2, k1 .. k4, theta1, theta2`` (radians), each broadcastable to the study shape.
+    fields : dict of str to ndarray
+        Field overrides for :mod:`modaltool.squeal.cea` (SI, angles in degrees), broadcastable.
     mu : ndarray of float
-        Friction coefficient (0 when not overridden).
+        Friction coefficient (0 when not given).
     """
     o = check_overrides(overrides)
-    values = {**params.to_dict(), **{k: v for k, v in o.items() if k in PARAMETER_RANGES}}
-    scale = o.get("contact_scale", 1.0)
-    kwargs = {name: np.asarray(values[name], dtype=float) for name in ("m", "c1", "c2", "k1", "k2")}
-    kwargs["k3"] = np.asarray(values["k3"] * scale)
-    kwargs["k4"] = np.asarray(values["k4"] * scale)
-    kwargs["theta1"] = np.deg2rad(values["theta1_deg"])
-    kwargs["theta2"] = np.deg2rad(values["theta2_deg"])
+    fields = {k: v for k, v in o.items() if k in PARAMETER_RANGES}
+    base = params.to_dict()
+    value = lambda name: fields.get(name, np.asarray(base[name]))  # noqa: E731
+    if "contact_scale" in o:
+        fields["k3"], fields["k4"] = value("k3") * o["contact_scale"], value("k4") * o["contact_scale"]
     if "zeta" in o:
-        geometry = {k: kwargs[k] for k in ("m", "k1", "k2", "k3", "k4", "theta1", "theta2")}
-        kwargs["c1"], kwargs["c2"] = damping_for_ratio(o["zeta"], **geometry)
-    return kwargs, np.asarray(o.get("mu", 0.0), dtype=float)
+        fields["c1"], fields["c2"] = damping_for_ratio(
+            o["zeta"], value("m"), value("k1"), value("k2"), value("k3"), value("k4"),
+            np.deg2rad(value("theta1_deg")), np.deg2rad(value("theta2_deg")),
+        )
+    return fields, o.get("mu", np.asarray(0.0))
 
 
 def eigenvalues(params: SquealParameters, **overrides) -> np.ndarray:
-    """Complex eigenvalues (1/s) of the steady-sliding model at every study point.
+    """Complex eigenvalues (1/s) at every study point (:func:`modaltool.squeal.cea.eigenvalues`).
 
     Returns
     -------
     ndarray of complex, shape (*study_shape, 4)
-        ``study_shape`` is the broadcast shape of the overrides; conjugate pairs ``sigma +- i omega``.
+        ``study_shape`` is the broadcast shape of the overrides.
     """
-    kwargs, mu = model_arguments(params, overrides)
-    return np.linalg.eigvals(state_matrix(*system_matrices(**kwargs, mu=mu)))
+    fields, mu = model_overrides(params, overrides)
+    return cea.eigenvalues(params, mu, **fields)
 
 
-@dataclass(frozen=True)
-class Stability:
-    """The least stable eigenvalue at each study point and its classification.
+def stability(params: SquealParameters, **overrides) -> StabilityClass:
+    """CEA flutter / divergence / stable verdict at every study point (vectorised).
 
-    Attributes
-    ----------
-    max_real_part : ndarray of float, shape (*study_shape), 1/s
-        Largest real part over the four eigenvalues (> 0: unstable).
-    frequency_hz : ndarray of float, shape (*study_shape), Hz
-        ``|Im| / 2 pi`` of that eigenvalue (0 for a real eigenvalue).
-    flutter : ndarray of bool, shape (*study_shape)
-        Unstable through a complex pair: squeal at ``frequency_hz``.
-    divergence : ndarray of bool, shape (*study_shape)
-        Unstable through a real eigenvalue: static instability, not squeal.
+    Fields of the result are shaped like the broadcast study variables; see
+    :class:`modaltool.squeal.cea.StabilityClass`.
     """
-
-    max_real_part: np.ndarray
-    frequency_hz: np.ndarray
-    flutter: np.ndarray
-    divergence: np.ndarray
-
-    @property
-    def unstable(self) -> np.ndarray:
-        return self.max_real_part > 0
-
-    @property
-    def n_flutter(self) -> int:
-        return int(np.count_nonzero(self.flutter))
-
-    @property
-    def n_divergence(self) -> int:
-        return int(np.count_nonzero(self.divergence))
-
-
-def classify(eigs: np.ndarray) -> Stability:
-    """Classify eigenvalues ``(..., n)`` by their least stable member (see :class:`Stability`).
-
-    LAPACK returns the eigenvalues of a real matrix either as exact conjugate pairs or with an
-    imaginary part of exactly 0, so a real eigenvalue is told by ``Im == 0`` without a tolerance.
-    """
-    lead = np.take_along_axis(eigs, np.argmax(eigs.real, axis=-1)[..., None], axis=-1)[..., 0]
-    unstable = lead.real > 0
-    is_real = lead.imag == 0
-    return Stability(
-        max_real_part=lead.real,
-        frequency_hz=np.abs(lead.imag) / (2 * np.pi),
-        flutter=unstable & ~is_real,
-        divergence=unstable & is_real,
-    )
-
-
-def stability(params: SquealParameters, **overrides) -> Stability:
-    """CEA stability of every study point (vectorised; see module docstring for the variables)."""
-    return classify(eigenvalues(params, **overrides))
+    fields, mu = model_overrides(params, overrides)
+    return cea.classify(params, mu, **fields)
 
 
 def stability_threshold(params: SquealParameters, name: str, low: float, high: float, xtol: float = 1e-10, **fixed) -> float:
     """Value of study variable ``name`` in ``[low, high]`` where the max real part crosses zero.
 
     Direct root finding (brentq) on the CEA, with the other study variables held at ``fixed``
-    (scalars). The bracket must contain exactly the crossing wanted: the max real part must
-    change sign between ``low`` and ``high``.
+    (scalars). The max real part must change sign between ``low`` and ``high``; with several
+    crossings in the bracket, brentq returns one of them.
     """
     def margin(value: float) -> float:
         return float(stability(params, **fixed, **{name: value}).max_real_part)
@@ -199,7 +159,7 @@ class StabilityMap:
     x_name, y_name : str
         Study variables on the axes (units as in the module docstring).
     x, y : ndarray of float, shape (n_x,), (n_y,)
-    stability : Stability
+    stability : StabilityClass
         Fields shaped (n_x, n_y).
     fixed : dict of str to float
         Study variables held constant (for example ``{"mu": 0.5}``).
@@ -209,7 +169,7 @@ class StabilityMap:
     y_name: str
     x: np.ndarray
     y: np.ndarray
-    stability: Stability
+    stability: StabilityClass
     fixed: dict
 
 
@@ -246,57 +206,16 @@ def cop_map(params: SquealParameters, mu: float, theta_deg=np.arange(35.0, 146.0
     return stability_map(params, "theta1_deg", theta_deg, "theta2_deg", theta_deg, mu=mu)
 
 
-@dataclass(frozen=True)
-class RootLocus:
-    """Frequencies and real parts of both modes versus friction coefficient (CEA).
-
-    Attributes
-    ----------
-    mu : ndarray of float, shape (n_mu,)
-    frequency_hz : ndarray of float, shape (n_mu, 2), Hz
-        ``Im(lambda) / 2 pi`` of the eigenvalues with ``Im >= 0``, ascending per row.
-    real_part : ndarray of float, shape (n_mu, 2), 1/s
-        Matching real parts.
-    critical_mu : float or None
-        Smallest mu of the sweep range where a real part crosses zero (brentq), None if none.
-    """
-
-    mu: np.ndarray
-    frequency_hz: np.ndarray
-    real_part: np.ndarray
-    critical_mu: float | None
-
-
-def root_locus(params: SquealParameters, mu, **fixed) -> RootLocus:
-    """Root locus over friction coefficients ``mu`` (shape (n_mu,), ascending)."""
-    mu = np.array(mu, dtype=float).ravel()
-    if mu.size < 2 or np.any(np.diff(mu) <= 0):
-        raise ParameterError(f"mu must be at least two ascending values, got {mu.tolist()[:5]}")
-    eigs = eigenvalues(params, **fixed, mu=mu)
-    # keep the upper half-plane member of each pair; a real pair (divergence) keeps both
-    order = np.argsort(-eigs.imag, axis=-1)[..., :2]
-    upper = np.take_along_axis(eigs, order, axis=-1)
-    by_freq = np.argsort(upper.imag, axis=-1)
-    upper = np.take_along_axis(upper, by_freq, axis=-1)
-    margin = eigs.real.max(axis=-1)
-    crossing = np.flatnonzero((margin[:-1] <= 0) & (margin[1:] > 0))
-    critical = None
-    if crossing.size:
-        i = crossing[0]
-        critical = stability_threshold(params, "mu", mu[i], mu[i + 1], **fixed)
-    return RootLocus(mu, upper.imag / (2 * np.pi), upper.real, critical)
-
-
 def stability_fields(params: SquealParameters, points: dict, options: dict) -> dict[str, np.ndarray]:
     """Point function for :func:`modaltool.squeal.runner.run_chunked`: CEA at ``points``.
 
     ``options["fixed"]`` (optional) holds scalar study variables shared by all points.
-    Returns the :class:`Stability` fields as arrays shaped like the points.
+    Returns the :class:`~modaltool.squeal.cea.StabilityClass` fields as arrays shaped like the points.
     """
     s = stability(params, **options.get("fixed", {}), **points)
-    return {"max_real_part": s.max_real_part, "frequency_hz": s.frequency_hz, "flutter": s.flutter, "divergence": s.divergence}
+    return {f.name: getattr(s, f.name) for f in dataclasses.fields(s)}
 
 
-def stability_from_fields(fields: Mapping[str, np.ndarray], shape: tuple[int, ...]) -> Stability:
-    """Rebuild a :class:`Stability` of ``shape`` from :func:`stability_fields` outputs."""
-    return Stability(**{k: np.asarray(fields[k]).reshape(shape) for k in ("max_real_part", "frequency_hz", "flutter", "divergence")})
+def stability_from_fields(fields: Mapping[str, np.ndarray], shape: tuple[int, ...]) -> StabilityClass:
+    """Rebuild a :class:`~modaltool.squeal.cea.StabilityClass` of ``shape`` from :func:`stability_fields` outputs."""
+    return StabilityClass(**{f.name: np.asarray(fields[f.name]).reshape(shape) for f in dataclasses.fields(StabilityClass)})
