@@ -1,1 +1,162 @@
-"""Readers and writers: UFF (via pyuff) and CSV (via pandas), converted to FRFSet in one place."""
+"""Readers and writers: UFF (via pyuff) and CSV (via pandas), converted to FRFSet in one place.
+
+:func:`read_frf` reads any mix of UFF and CSV files (format told by content) into one FRFSet;
+:func:`describe_file` says what a file holds (``modaltool info``). File layouts and conventions
+(the ``pressure=0.6MPa`` ID-line convention, units, precision) are in ``docs/formats.md``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Sequence
+
+from ..errors import FileFormatError, ParameterError
+from ..frf import Condition, FRFSet, merge
+from .csv import csv_records, read_csv_frf, write_csv_frf
+from .records import FileCondition, assemble, read_file_bytes
+from .uff import (
+    FUNCTION_TYPES,
+    describe_dataset,
+    frfset_from_datasets,
+    geometry_from_datasets,
+    holds_summary,
+    modal_model_from_datasets,
+    read_datasets,
+    read_geometry,
+    read_uff55,
+    read_uff58,
+    stated_condition,
+    write_uff55,
+    write_uff58,
+)
+
+__all__ = [
+    "read_frf", "describe_file", "sniff_format", "read_uff58", "write_uff58", "read_uff55", "write_uff55",
+    "read_geometry", "read_csv_frf", "write_csv_frf",
+]
+
+_SNIFF_BYTES = 4096
+
+
+def sniff_format(path: str | os.PathLike) -> str:
+    """``'uff'`` or ``'csv'``, told from the content (not the extension).
+
+    A UFF file starts with a ``-1`` line; a modaltool CSV with ``#`` comment lines or a
+    ``frequency_hz`` header.
+
+    Raises
+    ------
+    FileFormatError
+        No such file, empty, or neither format.
+    """
+    head = read_file_bytes(path, limit=_SNIFF_BYTES).decode("utf-8", errors="replace")
+    first = next(line.strip() for line in head.splitlines() if line.strip())
+    if first == "-1":
+        return "uff"
+    if first.startswith("#") or first.lower().startswith("frequency"):
+        return "csv"
+    raise FileFormatError(
+        path, f"is neither UFF (a first line '    -1') nor a modaltool CSV (a 'frequency_hz,...' header): it starts with {first[:40]!r}"
+    )
+
+
+def _read_one(path: str | os.PathLike, pressure_pa: float | None, label: str | None) -> FRFSet:
+    if sniff_format(path) == "csv":
+        return read_csv_frf(path, pressure_pa=pressure_pa, label=label)
+    return read_uff58(path, pressure_pa=pressure_pa, label=label)
+
+
+def read_frf(
+    paths: str | os.PathLike | Sequence[str | os.PathLike],
+    pressure_pa: float | None = None,
+    label: str | None = None,
+) -> FRFSet:
+    """Read the FRFs of one or many UFF/CSV files into one FRFSet (SI units).
+
+    Parameters
+    ----------
+    paths : one file or several (e.g. one file per impact point of a roving-hammer test)
+    pressure_pa : the condition's line pressure, Pa; default: what the files state
+        (``pressure=0.6MPa`` in a dataset-58 ID line, dataset 151's description, or CSV ``# pressure:``)
+    label : the condition's label; default: the files' ``label=`` text
+
+    Returns
+    -------
+    FRFSet with every (response, reference) pair of all files, geometry of the first file
+    that has one, ``source`` naming the files.
+
+    Raises
+    ------
+    FileFormatError
+        A file that is missing, empty, truncated, of neither format, holds no FRF, has bad
+        cells or datasets, or states a pressure contradicting ``pressure_pa``.
+    DimensionError
+        Files whose frequency axes, FRF types or conditions differ, or whose FRFs overlap or
+        do not complete the response x reference matrix.
+    """
+    if isinstance(paths, (str, os.PathLike)):
+        paths = [paths]
+    if not paths:
+        raise ParameterError("read_frf: no file given")
+    return merge([_read_one(p, pressure_pa, label) for p in paths])
+
+
+def describe_file(path: str | os.PathLike) -> dict:
+    """What a file holds, JSON-ready (what ``modaltool info`` prints).
+
+    Keys: ``path``, ``format``, ``datasets`` (UFF: one dict per dataset with its index, type and,
+    for 58, function type, DOFs, abscissa range/step and units), ``holds`` (a one-line summary),
+    ``frf`` (:meth:`FRFSet.describe` of its FRFs, or ``None``), ``geometry_nodes``, ``pressure_pa``,
+    ``condition``, ``label``, ``modes`` (dataset 55: frequency and damping per mode) and
+    ``warnings`` (datasets modaltool cannot use, such as an unknown function type).
+
+    Raises
+    ------
+    FileFormatError
+        The file cannot be read at all (missing, empty, truncated, neither format, bad cells).
+    """
+    path = Path(path)
+    if sniff_format(path) == "csv":
+        records, stated = csv_records(path)
+        condition = _as_condition(stated)
+        return _summary(path, "csv", [], f"{len(records)} FRFs", assemble(path, records, condition), condition, [])
+    datasets = read_datasets(path)
+    unknown = [ds for ds in datasets if ds.type == 58 and int(ds.fields["func_type"]) not in FUNCTION_TYPES]
+    usable = [ds for ds in datasets if ds not in unknown]
+    warnings = [
+        f"{ds.location}: unknown function type {int(ds.fields['func_type'])}; read_frf refuses this file" for ds in unknown
+    ]
+    frfset = None
+    if any(ds.type == 58 and int(ds.fields["func_type"]) == 4 for ds in usable):
+        frfset = frfset_from_datasets(path, usable)
+    condition = _as_condition(stated_condition(path, datasets))
+    out = _summary(path, "uff", [describe_dataset(ds) for ds in datasets], holds_summary(datasets), frfset, condition, warnings)
+    geometry = geometry_from_datasets(path, datasets)
+    out["geometry_nodes"] = 0 if geometry is None else int(geometry.nodes.size)
+    if any(ds.type == 55 for ds in datasets):
+        out["modes"] = modal_model_from_datasets(path, datasets).table()
+    return out
+
+
+def _as_condition(stated: FileCondition) -> Condition:
+    return Condition(stated.pressure_pa, stated.label)
+
+
+def _summary(
+    path: Path, kind: str, datasets: list, holds: str, frfset: FRFSet | None, condition: Condition, warnings: list
+) -> dict:
+    return {
+        "path": str(path),
+        "format": kind,
+        "n_datasets": len(datasets),
+        "datasets": datasets,
+        "holds": holds,
+        "frf": None if frfset is None else frfset.describe(),
+        "geometry_nodes": 0,
+        "pressure_pa": condition.pressure_pa,
+        "condition": condition.key,
+        "label": condition.label,
+        "modes": [],
+        "warnings": warnings,
+    }

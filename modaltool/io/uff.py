@@ -1,0 +1,573 @@
+"""Universal File Format (UFF) via pyuff: datasets 58/58b (FRFs), 15/2411 (nodes), 164 (units), 55 (modes).
+
+Reading goes in two steps: :func:`read_datasets` returns every dataset of a file as pyuff
+reads it (pyuff's generic errors wrapped with the file name and dataset number, truncation
+detected), then the ``*_from_datasets`` functions interpret them. See ``docs/formats.md`` for
+the conventions (pressure in the ID lines, units, precision of each dataset).
+"""
+
+from __future__ import annotations
+
+import os
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import DimensionError, FileFormatError
+from ..frf import DOF, Condition, FRFSet, FRFType, Geometry
+from ..modes import ModalModel, modal_from_poles
+from ..units import format_pressure
+from ..workspace import atomic_path
+from .records import (
+    FileCondition,
+    FRFRecord,
+    assemble,
+    combine_conditions,
+    condition_for,
+    label_in_text,
+    pressure_in_text,
+    read_file_bytes,
+)
+from .units import FRFUnit, force_unit, parse_frf_unit, response_unit
+
+#: UFF dataset names (what ``info`` prints).
+DATASET_NAMES: dict[int, str] = {
+    15: "nodes", 18: "coordinate systems", 55: "data at nodes", 58: "function at nodal DOF",
+    82: "trace lines", 151: "header", 164: "units", 1858: "dataset 58 qualifiers",
+    2400: "model header", 2411: "nodes (double precision)", 2412: "elements", 2414: "analysis data at nodes",
+    2420: "coordinate systems", 2429: "permanent groups", 2467: "permanent groups",
+}
+
+#: Dataset 58 function types (record 6 field 1) as the UFF standard names them.
+FUNCTION_TYPES: dict[int, str] = {
+    0: "general or unknown", 1: "time response", 2: "auto spectrum", 3: "cross spectrum",
+    4: "frequency response function", 5: "transmissibility", 6: "coherence", 7: "auto correlation",
+    8: "cross correlation", 9: "power spectral density", 10: "energy spectral density",
+    11: "probability density function", 12: "spectrum", 13: "cumulative frequency distribution",
+    14: "peaks valley", 15: "stress/cycles", 16: "strain/cycles", 17: "orbit",
+    18: "mode indicator function", 19: "force pattern", 20: "partial power", 21: "partial coherence",
+    22: "eigenvalue", 23: "eigenvector", 24: "shock response spectrum", 25: "finite impulse response filter",
+    26: "multiple coherence", 27: "order function",
+}
+FRF_FUNCTION_TYPE = 4
+
+#: Dataset 58 specific data types of an FRF's ordinate (response) and denominator (force).
+SPEC_DATA_TYPES: dict[FRFType, int] = {FRFType.RECEPTANCE: 8, FRFType.MOBILITY: 11, FRFType.ACCELERANCE: 12}
+_FRF_TYPE_OF_SPEC = {code: t for t, code in SPEC_DATA_TYPES.items()}
+FORCE_SPEC_DATA_TYPE = 13
+FREQUENCY_SPEC_DATA_TYPE = 18
+_UNKNOWN_SPEC_DATA_TYPE = 0
+_RESPONSE_NAMES = {FRFType.RECEPTANCE: "Displacement", FRFType.MOBILITY: "Velocity", FRFType.ACCELERANCE: "Acceleration"}
+_RESPONSE_UNITS = {FRFType.RECEPTANCE: "m", FRFType.MOBILITY: "m/s", FRFType.ACCELERANCE: "m/s^2"}
+_BLANK_LABELS = {"", "NONE"}
+_DELIMITER = b"    -1"
+
+
+@dataclass(frozen=True, eq=False)
+class UFFDataset:
+    """One dataset of a UFF file as pyuff reads it.
+
+    Attributes
+    ----------
+    index : int
+        1-based position in the file (what messages call ``dataset 3``).
+    type : int
+        UFF dataset number (58 also for binary 58b).
+    fields : dict
+        pyuff's dictionary; only ``{'type': n}`` for a dataset pyuff does not know.
+    """
+
+    index: int
+    type: int
+    fields: dict
+
+    @property
+    def location(self) -> str:
+        return f"dataset {self.index} ({self.type})"
+
+
+# --- reading ---------------------------------------------------------------------------------
+def _delimiter_offsets(data: bytes) -> list[int]:
+    """Offsets of ``    -1`` lines, by the rule pyuff uses to split a file into datasets."""
+    found, at = [], data.find(_DELIMITER)
+    while at != -1:
+        end = at + len(_DELIMITER)
+        if end == len(data) or data[end] in (10, 13) or data[end : at + 80] == b" " * (at + 80 - end):
+            found.append(at)
+        at = data.find(_DELIMITER, at + 1)
+    return found
+
+
+def read_datasets(path: str | os.PathLike) -> tuple[UFFDataset, ...]:
+    """Every dataset of a UFF file, in file order.
+
+    Raises
+    ------
+    FileFormatError
+        No such file, empty file, no UFF dataset at all, a last dataset without its closing
+        ``-1`` line (truncated file), a dataset pyuff cannot parse, or a dataset 58 with fewer
+        values than its header announces. The message names the file and the dataset.
+    """
+    import pyuff
+
+    path = Path(path)
+    data = read_file_bytes(path)
+    offsets = _delimiter_offsets(data)
+    if not offsets:
+        raise FileFormatError(path, "not a UFF file: no dataset delimited by '    -1' lines")
+    if len(offsets) % 2:
+        line = data[: offsets[-1]].count(b"\n") + 1
+        raise FileFormatError(
+            path, f"the dataset starting at line {line} has no closing '    -1' line (file truncated?)", f"dataset {len(offsets) // 2 + 1}"
+        )
+    uff = pyuff.UFF(str(path))
+    types = [int(t) for t in uff.get_set_types()]
+    datasets = []
+    for i, kind in enumerate(types):
+        where = f"dataset {i + 1} ({kind})"
+        if kind == 0:
+            raise FileFormatError(path, "its second line does not name a dataset type", f"dataset {i + 1}")
+        try:
+            fields = uff.read_sets(i)
+        except Exception as exc:  # pyuff raises plain Exception for every parse failure
+            raise FileFormatError(path, f"pyuff cannot read it: {exc} (file truncated or corrupt?)", where) from None
+        if kind == 58 and len(fields["data"]) != fields["num_pts"]:
+            raise FileFormatError(
+                path, f"holds {len(fields['data'])} values but its header announces {fields['num_pts']} (file truncated?)", where
+            )
+        datasets.append(UFFDataset(i + 1, kind, fields))
+    return tuple(datasets)
+
+
+def function_type_name(code: int) -> str:
+    """UFF name of a dataset 58 function type, ``'unknown (n)'`` outside the standard's 0..27."""
+    return FUNCTION_TYPES.get(code, f"unknown ({code})")
+
+
+def holds_summary(datasets: Sequence[UFFDataset]) -> str:
+    """``'1 x 164 units, 3 x 58 time response (function type 1)'``: what a file holds, for messages."""
+    kinds: Counter[str] = Counter()
+    for ds in datasets:
+        if ds.type == 58:
+            code = int(ds.fields["func_type"])
+            kinds[f"58 {function_type_name(code)} (function type {code})"] += 1
+        else:
+            kinds[f"{ds.type} {DATASET_NAMES.get(ds.type, 'not read by pyuff')}"] += 1
+    return ", ".join(f"{n} x {kind}" for kind, n in kinds.items())
+
+
+def _unit_factors(datasets: Sequence[UFFDataset]) -> list[tuple[float, float]]:
+    """(length, force) factors of the 164 units in force at each dataset: SI = file value / factor."""
+    current, out = (1.0, 1.0), []
+    for ds in datasets:
+        if ds.type == 164:
+            current = (float(ds.fields["length"]), float(ds.fields["force"]))
+        out.append(current)
+    return out
+
+
+def _label(text: object) -> str:
+    label = str(text or "").strip()
+    return "" if label.upper() in _BLANK_LABELS else label
+
+
+def _frf_unit(path: Path, ds: UFFDataset, length: float, force: float) -> FRFUnit:
+    """FRF type and factor to SI of a function type 4 dataset from its header and the 164 units.
+
+    A recognised unit label (``g``, ``mm/s``, ``N``, or a combined ``g/N``) gives the factor;
+    otherwise the header's unit exponents with the 164 factors do (SI = file / factor^exponent).
+    """
+    f = ds.fields
+    ordinate, denominator = _label(f.get("ordinate_axis_units_lab")), _label(f.get("orddenom_axis_units_lab"))
+    from_label: FRFUnit | None = None
+    if "/" in ordinate and not denominator:
+        try:
+            from_label = parse_frf_unit(ordinate)
+        except DimensionError:
+            from_label = None
+    elif response_unit(ordinate) is not None:
+        newton = force_unit(denominator) if denominator else 1.0
+        if newton is not None:
+            kind, factor = response_unit(ordinate)
+            from_label = FRFUnit(kind, factor / newton)
+    spec = int(f.get("ordinate_spec_data_type", _UNKNOWN_SPEC_DATA_TYPE))
+    from_spec = _FRF_TYPE_OF_SPEC.get(spec)
+    if from_spec and from_label and from_spec is not from_label.frf_type:
+        raise FileFormatError(
+            path, f"ordinate specific data type {spec} ({from_spec.name.lower()}) contradicts its unit label {ordinate!r}", ds.location
+        )
+    kind = from_spec or (from_label.frf_type if from_label else None)
+    if kind is None:
+        raise FileFormatError(
+            path,
+            f"cannot tell the FRF type: ordinate specific data type {spec} is not 8, 11 or 12 "
+            f"(displacement, velocity, acceleration) and its unit label {ordinate!r} is not a known unit",
+            ds.location,
+        )
+    den_spec = int(f.get("orddenom_spec_data_type", _UNKNOWN_SPEC_DATA_TYPE))
+    if den_spec not in (FORCE_SPEC_DATA_TYPE, _UNKNOWN_SPEC_DATA_TYPE):
+        raise FileFormatError(
+            path, f"denominator specific data type {den_spec} is not force (13): not an FRF of a force", ds.location
+        )
+    if from_label is not None:
+        return FRFUnit(kind, from_label.factor_to_si)
+    length_exp = int(f.get("ordinate_len_unit_exp", 0)) - int(f.get("orddenom_len_unit_exp", 0))
+    force_exp = int(f.get("ordinate_force_unit_exp", 0)) - int(f.get("orddenom_force_unit_exp", 0))
+    return FRFUnit(kind, length ** (-length_exp) * force ** (-force_exp))
+
+
+def frf_records(path: str | os.PathLike, datasets: Sequence[UFFDataset]) -> list[FRFRecord]:
+    """The FRFs (dataset 58, function type 4) of a file, in SI.
+
+    Datasets of other known function types (time response, spectra, coherence...) are skipped;
+    the caller decides whether a file without FRFs is an error.
+
+    Raises
+    ------
+    FileFormatError
+        A dataset 58 with a function type outside the standard's 0..27, an FRF whose type or
+        units cannot be told, or whose abscissa is not frequency.
+    """
+    path = Path(path)
+    records = []
+    for ds, (length, force) in zip(datasets, _unit_factors(datasets)):
+        if ds.type != 58:
+            continue
+        f = ds.fields
+        code = int(f["func_type"])
+        if code not in FUNCTION_TYPES:
+            raise FileFormatError(
+                path, f"unknown function type {code} (UFF defines 0-27; an FRF is {FRF_FUNCTION_TYPE})", ds.location
+            )
+        if code != FRF_FUNCTION_TYPE:
+            continue
+        abscissa = int(f.get("abscissa_spec_data_type", _UNKNOWN_SPEC_DATA_TYPE))
+        if abscissa not in (FREQUENCY_SPEC_DATA_TYPE, _UNKNOWN_SPEC_DATA_TYPE):
+            raise FileFormatError(path, f"abscissa specific data type {abscissa} is not frequency (18)", ds.location)
+        unit = _frf_unit(path, ds, length, force)
+        try:
+            response, reference = DOF(int(f["rsp_node"]), int(f["rsp_dir"])), DOF(int(f["ref_node"]), int(f["ref_dir"]))
+        except DimensionError as exc:
+            raise FileFormatError(path, str(exc), ds.location) from None
+        records.append(
+            FRFRecord(
+                response=response,
+                reference=reference,
+                frequency_hz=np.asarray(f["x"], dtype=float),
+                values=np.asarray(f["data"], dtype=complex) * unit.factor_to_si,
+                frf_type=unit.frf_type,
+                location=ds.location,
+            )
+        )
+    return records
+
+
+def frfset_from_datasets(
+    path: str | os.PathLike,
+    datasets: Sequence[UFFDataset],
+    pressure_pa: float | None = None,
+    label: str | None = None,
+) -> FRFSet:
+    """The FRFSet of a file's datasets: its FRFs, geometry and condition.
+
+    ``pressure_pa`` / ``label`` override what the file states (a contradicting pressure is an error).
+
+    Raises
+    ------
+    FileFormatError
+        The file holds no FRF (the message lists what it holds), or see :func:`frf_records`,
+        :func:`stated_condition` and :func:`modaltool.io.records.assemble`.
+    """
+    records = frf_records(path, datasets)
+    if not records:
+        raise FileFormatError(
+            path, f"holds no FRF (dataset 58 function type {FRF_FUNCTION_TYPE}); it holds: {holds_summary(datasets)}"
+        )
+    condition = condition_for(path, stated_condition(path, datasets), pressure_pa, label)
+    return assemble(path, records, condition, geometry_from_datasets(path, datasets))
+
+
+def read_uff58(path: str | os.PathLike, pressure_pa: float | None = None, label: str | None = None) -> FRFSet:
+    """The FRFs (dataset 58/58b, function type 4) of a UFF file as one FRFSet, in SI.
+
+    See :func:`modaltool.io.read_frf` for several files and format sniffing.
+    """
+    return frfset_from_datasets(path, read_datasets(path), pressure_pa, label)
+
+
+def _id_lines(ds: UFFDataset) -> list[tuple[str, str]]:
+    """The free text lines of a dataset that may state the condition, with their names."""
+    if ds.type in (55, 58):
+        return [(f"id{k}", str(ds.fields.get(f"id{k}", ""))) for k in range(1, 6)]
+    if ds.type == 151:
+        return [("description", str(ds.fields.get("description", "")))]
+    return []
+
+
+def stated_condition(path: str | os.PathLike, datasets: Sequence[UFFDataset]) -> FileCondition:
+    """The condition the file states: ``pressure=<value><unit>`` and ``label=<text>`` in the ID lines
+    of datasets 58/55 or the description of 151 (see docs/formats.md).
+
+    Raises
+    ------
+    FileFormatError
+        An unreadable ``pressure=`` or two datasets stating different pressures.
+    """
+    found = []
+    for ds in datasets:
+        for name, text in _id_lines(ds):
+            where = f"{ds.location} {name}"
+            pressure = pressure_in_text(text, path, where)
+            found.append(FileCondition(pressure, label_in_text(text) or "", where))
+    return combine_conditions(path, found)
+
+
+def geometry_from_datasets(path: str | os.PathLike, datasets: Sequence[UFFDataset]) -> Geometry | None:
+    """Node coordinates (m) from datasets 15 / 2411 (all of them, in file order), or ``None``."""
+    nodes, coords = [], []
+    for ds, (length, _) in zip(datasets, _unit_factors(datasets)):
+        if ds.type in (15, 2411):
+            f = ds.fields
+            nodes.append(np.asarray(f["node_nums"], dtype=float).astype(int))
+            coords.append(np.column_stack([f["x"], f["y"], f["z"]]).astype(float) / length)
+    if not nodes:
+        return None
+    all_nodes = np.concatenate(nodes)
+    unique, counts = np.unique(all_nodes, return_counts=True)
+    if np.any(counts > 1):
+        raise FileFormatError(path, f"node {int(unique[np.argmax(counts > 1)])} is defined twice in datasets 15/2411")
+    return Geometry(nodes=all_nodes, coordinates=np.concatenate(coords))
+
+
+def describe_dataset(ds: UFFDataset) -> dict:
+    """A JSON-ready line of ``info`` for one dataset."""
+    f = ds.fields
+    out: dict = {"index": ds.index, "type": ds.type, "name": DATASET_NAMES.get(ds.type, "not read by pyuff")}
+    if ds.type == 58:
+        code = int(f["func_type"])
+        x = np.asarray(f["x"], dtype=float)
+        out.update(
+            binary=bool(f.get("binary", 0)),
+            function_type=code,
+            function_name=function_type_name(code),
+            response_dof=_dof_text(f["rsp_node"], f["rsp_dir"]),
+            reference_dof=_dof_text(f["ref_node"], f["ref_dir"]),
+            n_points=int(f["num_pts"]),
+            abscissa_min=float(x[0]) if x.size else None,
+            abscissa_max=float(x[-1]) if x.size else None,
+            abscissa_step=float(f["abscissa_inc"]) if int(f.get("abscissa_spacing", 0)) == 1 else None,
+            abscissa_unit=_label(f.get("abscissa_axis_units_lab")),
+            ordinate_unit=_label(f.get("ordinate_axis_units_lab")),
+            ordinate_spec_data_type=int(f.get("ordinate_spec_data_type", 0)),
+            denominator_unit=_label(f.get("orddenom_axis_units_lab")),
+            complex=bool(np.iscomplexobj(f["data"])),
+            id1=str(f.get("id1", "")).strip(),
+        )
+    elif ds.type in (15, 2411):
+        out["n_nodes"] = len(f["node_nums"])
+    elif ds.type == 55:
+        out.update(analysis_type=int(f["analysis_type"]), n_nodes=len(f["node_nums"]), id1=str(f.get("id1", "")).strip())
+        if "eig" in f:
+            fn, zeta = modal_from_poles(np.array([f["eig"]]))
+            out.update(frequency_hz=float(fn[0]), damping_ratio=float(zeta[0]))
+        elif "freq" in f:
+            out["frequency_hz"] = float(f["freq"])
+    elif ds.type == 164:
+        out.update(units=str(f.get("units_description", "")).strip(), length_factor=f["length"], force_factor=f["force"])
+    elif ds.type == 151:
+        out.update(model_name=str(f.get("model_name", "")).strip(), description=str(f.get("description", "")).strip())
+    elif ds.type == 82:
+        out["n_nodes"] = int(f.get("n_nodes", len(f.get("nodes", []))))
+    return out
+
+
+def _dof_text(node: object, direction: object) -> str:
+    try:
+        return str(DOF(int(node), int(direction)))
+    except DimensionError:
+        return f"{node}:{direction}"
+
+
+# --- modes (dataset 55) ----------------------------------------------------------------------
+_MODE_ANALYSIS_TYPES = (2, 3, 7)  # normal modes, complex modes (first and second order)
+
+
+def modal_model_from_datasets(path: str | os.PathLike, datasets: Sequence[UFFDataset]) -> ModalModel:
+    """The modes of the dataset-55 records (analysis types 2, 3 and 7), in file order.
+
+    DOFs are the (node, +direction) components that are non-zero in at least one mode; shapes
+    are in the file's units (mode shapes are relative; no 164 scaling is applied).
+
+    Raises
+    ------
+    FileFormatError
+        The file holds no mode shape (the message lists what it holds).
+    """
+    path = Path(path)
+    modes = [ds for ds in datasets if ds.type == 55 and int(ds.fields["analysis_type"]) in _MODE_ANALYSIS_TYPES]
+    if not modes:
+        raise FileFormatError(path, f"holds no mode shape (dataset 55, analysis type 2, 3 or 7); it holds: {holds_summary(datasets)}")
+    freqs, damping, columns = [], [], []
+    for ds in modes:
+        f = ds.fields
+        if "eig" in f:
+            fn, zeta = modal_from_poles(np.array([f["eig"]]))
+            freqs.append(float(fn[0]))
+            damping.append(float(zeta[0]))
+        else:
+            freqs.append(float(f["freq"]))
+            damping.append(float(f.get("modal_damp_vis", 0.0)))
+        columns.append(
+            {
+                DOF(int(n), k + 1): complex(f[f"r{k + 1}"][i])
+                for i, n in enumerate(np.asarray(f["node_nums"], dtype=float).astype(int))
+                for k in range(3)
+            }
+        )
+    dofs = sorted({d for col in columns for d, v in col.items() if v != 0})
+    shapes = np.array([[col.get(d, 0.0) for col in columns] for d in dofs], dtype=complex).reshape(len(dofs), len(modes))
+    stated = stated_condition(path, datasets)
+    return ModalModel(
+        natural_frequencies_hz=np.array(freqs),
+        damping_ratios=np.array(damping),
+        mode_shapes=shapes,
+        dofs=tuple(dofs),
+        condition=Condition(stated.pressure_pa, stated.label),
+    )
+
+
+def read_uff55(path: str | os.PathLike) -> ModalModel:
+    """Mode shapes, natural frequencies and damping ratios from the dataset-55 records of a UFF file.
+
+    Dataset 55 keeps about 6 significant digits (E13.5 fields): frequencies, damping ratios and
+    shape components come back to a relative 1e-5 of what was written.
+    """
+    return modal_model_from_datasets(path, read_datasets(path))
+
+
+def read_geometry(path: str | os.PathLike) -> Geometry | None:
+    """Node coordinates (m) of a UFF file's datasets 15 / 2411, ``None`` when it has none."""
+    return geometry_from_datasets(path, read_datasets(path))
+
+
+# --- writing ---------------------------------------------------------------------------------
+def _units_dataset() -> dict:
+    return {
+        "type": 164, "units_code": 1, "units_description": "SI (modaltool)", "temp_mode": 2,
+        "length": 1.0, "force": 1.0, "temp": 1.0, "temp_offset": 273.15,
+    }
+
+
+def _geometry_dataset(geometry: Geometry, dataset: int) -> dict:
+    if dataset not in (15, 2411):
+        raise DimensionError(f"geometry dataset {dataset} must be 15 or 2411")
+    zeros = np.zeros(geometry.nodes.size, dtype=int)
+    return {
+        "type": dataset, "node_nums": geometry.nodes.copy(), "def_cs": zeros, "disp_cs": zeros.copy(),
+        "color": zeros.copy(), "x": geometry.coordinates[:, 0].copy(), "y": geometry.coordinates[:, 1].copy(),
+        "z": geometry.coordinates[:, 2].copy(),
+    }
+
+
+def _condition_lines(pressure_pa: float | None, label: str) -> tuple[str, str]:
+    pressure = f"pressure={format_pressure(pressure_pa)}" if pressure_pa is not None else "NONE"
+    return pressure, f"label={label}"[:80] if label else "NONE"
+
+
+def _write(path: str | os.PathLike, datasets: list[dict]) -> Path:
+    """Write pyuff datasets to ``path`` atomically, each from a fresh copy (pyuff edits its input)."""
+    import pyuff
+
+    with atomic_path(path) as tmp:
+        # A fresh temporary file in 'add' mode: 'overwrite' reopens the file and loses 58b data.
+        pyuff.UFF(str(tmp)).write_sets([dict(d) for d in datasets], mode="add")
+    return Path(path)
+
+
+def write_uff58(
+    path: str | os.PathLike,
+    frfset: FRFSet,
+    binary: bool = False,
+    geometry_dataset: int = 15,
+) -> Path:
+    """Write an FRFSet as UFF: units 164 (SI), geometry (15 or 2411) if any, one 58 per FRF.
+
+    Parameters
+    ----------
+    path : the file to write (replaced atomically)
+    frfset : FRFSet, values in SI
+    binary : write 58b (binary doubles) instead of ASCII 58
+    geometry_dataset : 15 (single precision, 6 digits) or 2411 (double precision)
+
+    Notes
+    -----
+    Precision: ASCII 58 writes values with 12 significant digits, 58b as exact doubles. An evenly
+    spaced axis is written as start and step (E13.5, 6 significant digits: choose steps such as
+    0.5 Hz or 1.25 Hz that it holds exactly); an uneven axis as one value per line (6 digits).
+    ID line 2 carries ``pressure=<p>MPa`` and line 3 ``label=<label>`` (see docs/formats.md).
+    """
+    kind = frfset.frf_type
+    freq = frfset.frequency_hz
+    even = frfset.frequency_step_hz is not None
+    pressure_line, label_line = _condition_lines(frfset.condition.pressure_pa, frfset.condition.label)
+    datasets = [_units_dataset()]
+    if frfset.geometry is not None:
+        datasets.append(_geometry_dataset(frfset.geometry, geometry_dataset))
+    for i, response in enumerate(frfset.response_dofs):
+        for j, reference in enumerate(frfset.reference_dofs):
+            datasets.append(
+                {
+                    "type": 58, "binary": int(binary), "func_type": FRF_FUNCTION_TYPE,
+                    "id1": f"modaltool FRF {response}/{reference}", "id2": pressure_line, "id3": label_line,
+                    "rsp_node": response.node, "rsp_dir": response.direction,
+                    "ref_node": reference.node, "ref_dir": reference.direction,
+                    "x": np.array(freq), "data": np.array(frfset.frf[i, j]),
+                    "abscissa_spacing": int(even), "abscissa_spec_data_type": FREQUENCY_SPEC_DATA_TYPE,
+                    "abscissa_axis_lab": "Frequency", "abscissa_axis_units_lab": "Hz",
+                    "ordinate_spec_data_type": SPEC_DATA_TYPES[kind], "ordinate_len_unit_exp": 1,
+                    "ordinate_axis_lab": _RESPONSE_NAMES[kind], "ordinate_axis_units_lab": _RESPONSE_UNITS[kind],
+                    "orddenom_spec_data_type": FORCE_SPEC_DATA_TYPE, "orddenom_force_unit_exp": 1,
+                    "orddenom_axis_lab": "Force", "orddenom_axis_units_lab": "N",
+                }
+            )
+    return _write(path, datasets)
+
+
+def write_uff55(path: str | os.PathLike, modal_model: ModalModel, geometry: Geometry | None = None) -> Path:
+    """Write mode shapes as UFF: units 164, geometry 15 if given, one complex-mode 55 per mode.
+
+    Each mode is a dataset 55 of analysis type 3 (complex eigenvalue) whose eigenvalue is the
+    pole in rad/s; a DOF's component goes to its node's X/Y/Z slot with the DOF's sign applied,
+    so a ``-Z`` DOF reads back as ``+Z`` with the opposite sign. About 6 significant digits.
+
+    Raises
+    ------
+    DimensionError
+        A rotational or scalar DOF (dataset 55 with complex data holds X, Y, Z only).
+    """
+    bad = [str(d) for d in modal_model.dofs if abs(d.direction) not in (1, 2, 3)]
+    if bad:
+        raise DimensionError(f"dataset 55 holds translations X, Y, Z only; cannot write DOFs {', '.join(bad)}")
+    nodes = sorted({d.node for d in modal_model.dofs})
+    row = {n: i for i, n in enumerate(nodes)}
+    pressure_line, label_line = _condition_lines(modal_model.condition.pressure_pa, modal_model.condition.label)
+    datasets = [_units_dataset()]
+    if geometry is not None:
+        datasets.append(_geometry_dataset(geometry, 15))
+    for r, pole in enumerate(modal_model.poles):
+        components = np.zeros((3, len(nodes)), dtype=complex)
+        for d, value in zip(modal_model.dofs, modal_model.mode_shapes[:, r]):
+            components[abs(d.direction) - 1, row[d.node]] = np.sign(d.direction) * value
+        datasets.append(
+            {
+                "type": 55, "id1": f"modaltool mode {r + 1} {modal_model.natural_frequencies_hz[r]:.6g} Hz",
+                "id2": pressure_line, "id3": label_line, "model_type": 1, "analysis_type": 3, "data_ch": 2,
+                "spec_data_type": 8, "load_case": 1, "mode_n": r + 1, "eig": complex(pole),
+                "modal_a": 0j, "modal_b": 0j, "node_nums": np.array(nodes),
+                "r1": components[0], "r2": components[1], "r3": components[2],
+            }
+        )
+    return _write(path, datasets)
