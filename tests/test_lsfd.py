@@ -1,8 +1,7 @@
 """LSFD residues, residual terms, mode shapes and the quality indicators, against synthetic truth.
 
-``drum_set`` (also used by test_fit_engines.py and test_cli_fit.py) builds the roving-hammer
-data set of shared/spec/drum-campaign.md: 36 impact points around the drum, 1-2 fixed
-accelerometers, accelerance, the 0.6 MPa modes (or the 0 MPa diametral doublets).
+``drum_set`` (also used by test_fit_engines.py) wraps the project's synthetic drum campaign
+(:mod:`modaltool.campaign`, shared/spec/drum-campaign.md) with its true poles and shapes.
 """
 
 from __future__ import annotations
@@ -12,64 +11,37 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
+from modaltool.campaign import build, campaign_modes
 from modaltool.errors import DimensionError, IdentificationError
-from modaltool.frf import DOF, Condition, FRFSet, FRFType
+from modaltool.frf import DOF, FRFSet, FRFType
 from modaltool.ident.lsfd import lsfd, mode_shapes, real_normal_shapes
 from modaltool.ident.quality import fit_quality, mpc, mpd_deg
 from modaltool.mac import mac
 from modaltool.modes import poles_from_modal
-from modaltool.synth import add_noise, frf_from_residues, residues_from_real_modes
+from modaltool.synth import frf_from_residues, residues_from_real_modes
 
-#: 0.6 MPa modes of the campaign (201 Hz lies below the 1000-5200 Hz analysis band).
-APPLIED_HZ = np.array([201.0, 1315.0, 1904.0, 2414.0, 2909.0, 3802.0, 5016.0])
-APPLIED_ZETA = np.array([7.48, 3.27, 6.08, 4.74, 1.48, 1.14, 1.36]) / 100
-#: 0 MPa: each diametral mode a doublet (cos / sin shape) split by a small mistuning.
-RELEASED_HZ = np.array([1190.0, 1192.5, 2848.0, 2852.0, 4954.0, 4958.0])
-RELEASED_ZETA = np.array([0.053, 0.053, 0.380, 0.380, 0.070, 0.070]) / 100
-N_POINTS = 36
-SENSOR_POINTS = (0, 5)  # impact points that also carry the fixed accelerometers
+SENSOR_POINTS = (0, 3)  # indices of the fixed accelerometers (nodes 1 and 4) among the 36 points
 
 
 @dataclass(frozen=True)
 class DrumTruth:
     frf: FRFSet  # roving-hammer orientation: responses = sensors, references = impact points
     poles: np.ndarray  # (n_modes,) rad/s, all modes synthesized
-    shapes: np.ndarray  # (36, n_modes) real shapes at the impact points
+    shapes: np.ndarray  # (36, n_modes) real mass-normalised shapes at the impact points
     in_band: np.ndarray  # (n_modes,) bool, inside 1000-5200 Hz
 
 
 def drum_set(pressure: str = "0.6MPa", noise: float = 0.0, n_sensors: int = 2, seed: int = 0) -> DrumTruth:
-    """The synthetic roving-hammer data set (accelerance, 0-5200 Hz)."""
-    theta = 2 * np.pi * np.arange(N_POINTS) / N_POINTS
-    rng = np.random.default_rng(1234)
-    if pressure == "0.6MPa":
-        fn, zeta, step = APPLIED_HZ, APPLIED_ZETA, 2.0
-        # Contact makes the shapes non-diametral: a smooth random distortion on top of cos(n theta + phase).
-        diam = np.array([1, 2, 3, 3, 4, 2, 5])
-        phase = rng.uniform(0, np.pi, diam.size)
-        distortion = sum(rng.standard_normal((1, diam.size)) * np.cos(m * theta[:, None] + rng.uniform(0, 6, (1, diam.size))) for m in (1, 6))
-        phi = np.cos(diam * theta[:, None] + phase) + 0.35 * distortion
-    else:
-        fn, zeta, step = RELEASED_HZ, RELEASED_ZETA, 0.5
-        diam = np.array([2, 2, 3, 3, 4, 4])
-        phi = np.where(np.arange(diam.size) % 2 == 0, np.cos(diam * theta[:, None]), np.sin(diam * theta[:, None]))
-    phi = 0.2 * phi  # about 1/sqrt(25 kg): a drum-sized modal mass
-    freq = np.arange(0.0, 5200.0 + step / 2, step)
-    poles = poles_from_modal(fn, zeta)
-    sensors = list(SENSOR_POINTS[:n_sensors])
-    residues = residues_from_real_modes(phi[sensors], phi, poles)  # (sensor, impact point, mode)
-    h = frf_from_residues(freq, poles, residues, FRFType.ACCELERANCE)
-    h = add_noise(h, noise, np.random.default_rng(seed))
-    frf = FRFSet(
-        frequency_hz=freq,
-        frf=h,
-        response_dofs=tuple(DOF(1000 + k, 3) for k in range(n_sensors)),
-        reference_dofs=tuple(DOF(k + 1, 3) for k in range(N_POINTS)),
-        frf_type=FRFType.ACCELERANCE,
-        condition=Condition(600e3 if pressure == "0.6MPa" else 0.0),
-        source=(f"synthetic drum {pressure}",),
+    """The project's synthetic campaign (modaltool.campaign) with its ground truth."""
+    frf, _ = build(pressure, n_references=n_sensors, noise=noise, seed=seed)
+    modes = campaign_modes(pressure)
+    fn = modes.natural_frequencies_hz
+    return DrumTruth(
+        frf=frf,
+        poles=poles_from_modal(fn, modes.damping_ratios),
+        shapes=np.asarray(modes.mode_shapes),
+        in_band=(fn > 1000) & (fn < 5200),
     )
-    return DrumTruth(frf=frf, poles=poles, shapes=phi, in_band=(fn > 1000) & (fn < 5200))
 
 
 def _frfset(freq, h, frf_type=FRFType.ACCELERANCE):
@@ -128,7 +100,7 @@ class TestLSFD:
     def test_band_selects_lines_and_orientation_is_kept(self, drum):
         fit = lsfd(drum.frf, drum.poles[drum.in_band], band_hz=(1000.0, 5200.0))
         assert fit.frequency_hz[0] >= 1000.0 and fit.frequency_hz[-1] <= 5200.0
-        assert fit.residues.shape == (2, N_POINTS, int(drum.in_band.sum()))
+        assert fit.residues.shape == (2, 36, int(drum.in_band.sum()))
         sub = drum.frf.band(1000.0, 5200.0).frf
         # Per-FRF correlation is the FRAC of each (sensor, impact) FRF: all near 1 on noise-free data (the 201 Hz mode is left to the residuals).
         assert fit.fit_correlation.shape == sub.shape[:2] and fit.fit_correlation.min() > 0.99999

@@ -32,6 +32,7 @@ import scipy.linalg
 
 from ..errors import DimensionError, IdentificationError
 from ..frf import FRFSet, FRFType
+from ..synth import frf_from_residues
 from .quality import FitQuality, fit_quality
 
 #: Relative size of a QR diagonal entry below which the basis is called rank deficient.
@@ -188,6 +189,39 @@ def lsfd(frf: FRFSet, poles: np.ndarray, band_hz: tuple[float, float] | None = N
         quality=fit_quality(data.frf, synthesized),
         frf_type=data.frf_type,
     )
+
+
+def evaluate(
+    frequency_hz: np.ndarray,
+    poles: np.ndarray,
+    residues: np.ndarray,
+    lower_residuals: np.ndarray | None,
+    upper_residuals: np.ndarray | None,
+    frf_type: FRFType,
+) -> np.ndarray:
+    """The LSFD model of the module docstring at the given lines (residual terms optional).
+
+    Parameters
+    ----------
+    frequency_hz : ndarray of float, shape (n_frequencies,), Hz
+    poles : ndarray of complex, shape (n_modes,), rad/s
+    residues : ndarray of complex, shape (n_outputs, n_references, n_modes), m/N/s
+    lower_residuals, upper_residuals : ndarray of complex, shape (n_outputs, n_references), or None
+        ``LR`` (1/kg) and ``UR`` (m/N).
+    frf_type : FRFType
+
+    Returns
+    -------
+    ndarray of complex, shape (n_outputs, n_references, n_frequencies), units of ``frf_type``
+    """
+    h = frf_from_residues(frequency_hz, poles, residues, frf_type)
+    if lower_residuals is None and upper_residuals is None:
+        return h
+    b = basis(frequency_hz, np.asarray(poles, dtype=complex).reshape(-1), frf_type, residuals=True)[:, -4:]
+    low = np.zeros(h.shape[:2], complex) if lower_residuals is None else np.asarray(lower_residuals, complex)
+    up = np.zeros(h.shape[:2], complex) if upper_residuals is None else np.asarray(upper_residuals, complex)
+    # basis columns: LR, j LR, UR, j UR with real coefficients; a complex coefficient on the first of each pair is the same.
+    return h + low[..., None] * b[None, None, :, 0] + up[..., None] * b[None, None, :, 2]
 
 
 @dataclass(frozen=True, eq=False)
