@@ -21,6 +21,7 @@ from .workspace import to_json
 
 #: Sub-command modules, in the order ``modaltool --help`` lists them.
 COMMANDS: tuple[str, ...] = (
+    "info",
     "report",
 )
 
