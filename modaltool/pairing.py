@@ -349,15 +349,21 @@ def ring_layout(dofs: Sequence[DOF], geometry: Geometry | None = None, radius_to
         return None
     xyz = geometry.coordinates_of(nodes)
     centred = xyz - xyz.mean(axis=0)
-    _, _, vt = np.linalg.svd(centred, full_matrices=False)
-    u, v = centred @ vt[0], centred @ vt[1]
+    normal = np.linalg.svd(centred, full_matrices=False)[2][-1]
+    # a repeatable in-plane frame: normal towards the positive side of its main global axis,
+    # angle 0 along the global axis least aligned with it (a ring in the XY plane keeps atan2(y, x))
+    normal = normal * np.sign(normal[np.argmax(np.abs(normal))])
+    e = np.eye(3)[np.argmin(np.abs(normal))]
+    u_axis = e - (e @ normal) * normal
+    u_axis /= np.linalg.norm(u_axis)
+    v_axis = np.cross(normal, u_axis)
+    u, v = centred @ u_axis, centred @ v_axis
     radius = np.hypot(u, v)
     if radius.mean() <= 0 or radius.std() > radius_tolerance * radius.mean():
         return None
     angles = np.mod(np.arctan2(v, u), 2 * np.pi)
     order = np.argsort(angles, kind="stable")
-    angles = angles[order] - angles[order][0]
-    return RingLayout(rows[order], angles, float(radius.mean()), False)
+    return RingLayout(rows[order], angles[order], float(radius.mean()), False)
 
 
 def circumferential_orders(shapes: np.ndarray, angles_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -133,11 +133,9 @@ class TestRingLayout:
         layout = ring_layout(dofs, geometry)
         assert not layout.assumed
         assert layout.radius_m == pytest.approx(0.2, rel=1e-9)
-        sorted_nodes = [dofs[r].node for r in layout.rows]
-        # the fit may run either way round, starting at any node: consecutive nodes stay neighbours
-        steps = np.mod(np.diff(sorted_nodes + sorted_nodes[:1]), 8)
-        assert set(steps) in ({1}, {7})
-        np.testing.assert_allclose(np.diff(np.degrees(layout.angles_rad)), 45.0, atol=1e-9)
+        # the in-plane frame keeps angle 0 along global X and turns with the right hand about +Z
+        assert [dofs[r].node for r in layout.rows] == list(range(1, 9))
+        np.testing.assert_allclose(np.degrees(layout.angles_rad), 45.0 * np.arange(8), atol=1e-9)
 
     def test_not_a_ring(self):
         line = Geometry([1, 2, 3, 4], [[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0.1, 0]])
