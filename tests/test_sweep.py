@@ -14,8 +14,7 @@ from modaltool.squeal.sweep import (
     model_overrides,
     stability,
     stability_fields,
-    stability_from_fields,
-    stability_map,
+    study_map,
     stability_threshold,
 )
 
@@ -146,13 +145,13 @@ class TestCopMap:
 
 class TestGenericMap:
     def test_mu_k3_map_matches_critical_friction(self):
-        m = stability_map(TEOH2013, "mu", np.linspace(0.1, 0.5, 9), "k3", [790e6, 400e6])
+        m = study_map(TEOH2013, "mu", np.linspace(0.1, 0.5, 9), "k3", [790e6, 400e6])
         # at the reference k3, unstable exactly for mu > mu_c = 0.4314
         np.testing.assert_array_equal(~m.stability.stable[:, 0], m.x > 0.4314)
 
     def test_same_axis_twice(self):
         with pytest.raises(ParameterError, match="must differ"):
-            stability_map(TEOH2013, "mu", [0.1], "mu", [0.2])
+            study_map(TEOH2013, "mu", [0.1], "mu", [0.2])
 
     def test_grid_axis(self):
         np.testing.assert_allclose(grid_axis("mu", 0.1, 0.5, 5), [0.1, 0.2, 0.3, 0.4, 0.5])
@@ -164,6 +163,14 @@ class TestGenericMap:
     def test_fields_round_trip(self):
         pts = {"mu": np.array([0.3, 0.5]), "theta1_deg": np.array([35.0, 35.0])}
         f = stability_fields(TEOH2013, pts, {"fixed": {"theta2_deg": 115.0}})
-        s = stability_from_fields(f, (2,))
-        assert isinstance(s, StabilityClass)
-        np.testing.assert_array_equal(s.stable, [True, False])
+        np.testing.assert_array_equal(f["stable"], [True, False])
+        assert set(f) == {"flutter", "divergence", "stable", "max_real_part", "flutter_frequency_hz"}
+
+    def test_map_view_and_method(self):
+        m = study_map(TEOH2013, "mu", [0.3, 0.5], "k3", [790e6])
+        assert isinstance(m.stability, StabilityClass)
+        np.testing.assert_array_equal(m.unstable, [[False], [True]])
+        with pytest.raises(ParameterError, match=r"method='fem': choose one of \['cea', 'transient'\]"):
+            study_map(TEOH2013, "mu", [0.3], "k3", [790e6], method="fem")
+        with pytest.raises(ParameterError, match="k5"):
+            study_map(TEOH2013, "mu", [0.3], "k5", [790e6])

@@ -150,29 +150,6 @@ def stability_threshold(params: SquealParameters, name: str, low: float, high: f
     return float(brentq(margin, low, high, xtol=xtol, rtol=4 * np.finfo(float).eps))
 
 
-@dataclass(frozen=True)
-class StabilityMap:
-    """A 2-D CEA map over study variables ``x_name`` and ``y_name``.
-
-    Attributes
-    ----------
-    x_name, y_name : str
-        Study variables on the axes (units as in the module docstring).
-    x, y : ndarray of float, shape (n_x,), (n_y,)
-    stability : StabilityClass
-        Fields shaped (n_x, n_y).
-    fixed : dict of str to float
-        Study variables held constant (for example ``{"mu": 0.5}``).
-    """
-
-    x_name: str
-    y_name: str
-    x: np.ndarray
-    y: np.ndarray
-    stability: StabilityClass
-    fixed: dict
-
-
 def grid_axis(name: str, start: float, stop: float, num: int) -> np.ndarray:
     """An evenly spaced axis of ``num`` values from ``start`` to ``stop`` for a study variable."""
     if num < 1 or (num > 1 and not start < stop):
@@ -180,30 +157,6 @@ def grid_axis(name: str, start: float, stop: float, num: int) -> np.ndarray:
     axis = np.linspace(start, stop, int(num))
     check_overrides({name: axis})
     return axis
-
-
-def stability_map(params: SquealParameters, x_name: str, x, y_name: str, y, **fixed) -> StabilityMap:
-    """CEA map over two study variables (any pair: ``theta1_deg`` x ``theta2_deg``, ``mu`` x ``k3`` ...).
-
-    Parameters
-    ----------
-    x, y : array_like of float, shape (n_x,), (n_y,)
-    **fixed : float
-        Other study variables held constant, e.g. ``mu=0.5``.
-    """
-    if x_name == y_name:
-        raise ParameterError(f"the two map axes must differ, both are {x_name!r}")
-    x, y = np.array(x, dtype=float).ravel(), np.array(y, dtype=float).ravel()
-    result = stability(params, **fixed, **{x_name: x[:, None], y_name: y[None, :]})
-    return StabilityMap(x_name, y_name, x, y, result, {k: float(v) for k, v in fixed.items()})
-
-
-def cop_map(params: SquealParameters, mu: float, theta_deg=np.arange(35.0, 146.0)) -> StabilityMap:
-    """Centre-of-pressure map ``theta1 x theta2`` at friction ``mu`` (paper Fig. 13), from CEA.
-
-    ``theta_deg`` (degrees, shape (n,)) is used on both axes; default 35-145 deg at 1 deg steps.
-    """
-    return stability_map(params, "theta1_deg", theta_deg, "theta2_deg", theta_deg, mu=mu)
 
 
 def stability_fields(params: SquealParameters, points: dict, options: dict) -> dict[str, np.ndarray]:
@@ -216,6 +169,114 @@ def stability_fields(params: SquealParameters, points: dict, options: dict) -> d
     return {f.name: getattr(s, f.name) for f in dataclasses.fields(s)}
 
 
-def stability_from_fields(fields: Mapping[str, np.ndarray], shape: tuple[int, ...]) -> StabilityClass:
-    """Rebuild a :class:`~modaltool.squeal.cea.StabilityClass` of ``shape`` from :func:`stability_fields` outputs."""
-    return StabilityClass(**{f.name: np.asarray(fields[f.name]).reshape(shape) for f in dataclasses.fields(StabilityClass)})
+def transient_fields(params: SquealParameters, points: dict, options: dict) -> dict[str, np.ndarray]:
+    """Point function for :func:`modaltool.squeal.runner.run_chunked`: non-linear transients at ``points``.
+
+    Uses the batched integrator :func:`modaltool.squeal.transient.transient_summary`, started at
+    rest, over ``options["duration_s"]`` (default 0.05 s, as the paper) with step
+    ``options["dt_s"]`` (default the integrator's). ``options["fixed"]`` as :func:`stability_fields`.
+
+    Returns
+    -------
+    dict of str to ndarray, shape like the points
+        ``grows`` (bool: grows into a limit cycle), ``bounded`` (bool), ``amplitude_m`` (m),
+        ``growth_rate_per_s`` (1/s), ``frequency_hz`` (Hz, dominant frequency of the response).
+    """
+    from . import transient
+
+    fields, mu = model_overrides(params, {**options.get("fixed", {}), **points})
+    kwargs = {k: options[k] for k in ("duration_s", "dt_s") if k in options}
+    r = transient.transient_summary(params, {**fields, "mu": mu}, **kwargs)
+    cycle = r.limit_cycle
+    return {
+        "grows": np.asarray(cycle.grows, dtype=bool), "bounded": np.asarray(cycle.bounded, dtype=bool),
+        "amplitude_m": np.asarray(cycle.amplitude_m, dtype=float),
+        "growth_rate_per_s": np.asarray(cycle.growth_rate_per_s, dtype=float),
+        "frequency_hz": np.asarray(r.refined_hz, dtype=float),
+    }
+
+
+@dataclass(frozen=True)
+class StudyMap:
+    """A 2-D map over study variables ``x_name`` and ``y_name``.
+
+    Attributes
+    ----------
+    x_name, y_name : str
+        Study variables on the axes (units as in the module docstring).
+    x, y : ndarray of float, shape (n_x,), (n_y,)
+    fields : dict of str to ndarray, each shape (n_x, n_y)
+        :func:`stability_fields` (CEA) or :func:`transient_fields` outputs.
+    method : str
+        ``"cea"`` or ``"transient"``.
+    fixed : dict of str to float
+        Study variables held constant (for example ``{"mu": 0.5}``).
+    """
+
+    x_name: str
+    y_name: str
+    x: np.ndarray
+    y: np.ndarray
+    fields: dict
+    method: str
+    fixed: dict
+
+    @property
+    def unstable(self) -> np.ndarray:
+        """bool (n_x, n_y): CEA max real part > 0, or the transient grows into a limit cycle."""
+        return ~self.fields["stable"] if self.method == "cea" else self.fields["grows"]
+
+    @property
+    def stability(self) -> StabilityClass:
+        """The CEA verdict as a :class:`~modaltool.squeal.cea.StabilityClass` (CEA maps only)."""
+        if self.method != "cea":
+            raise ParameterError(f"a {self.method} map has no CEA stability classification")
+        return StabilityClass(**{f.name: self.fields[f.name] for f in dataclasses.fields(StabilityClass)})
+
+
+POINT_FUNCTIONS = {"cea": stability_fields, "transient": transient_fields}
+
+
+def study_map(params: SquealParameters, x_name: str, x, y_name: str, y, fixed: Mapping[str, float] | None = None,
+              method: str = "cea", options: Mapping | None = None, **run_options) -> StudyMap:
+    """Map over two study variables (any pair: ``theta1_deg`` x ``theta2_deg``, ``mu`` x ``k3`` ...).
+
+    Parameters
+    ----------
+    x, y : array_like of float, shape (n_x,), (n_y,)
+    fixed : mapping of str to float, optional
+        Other study variables held constant, e.g. ``{"mu": 0.5}``.
+    method : {"cea", "transient"}
+    options : mapping, optional
+        Transient options (``duration_s``, ``dt_s``), see :func:`transient_fields`.
+    **run_options
+        Passed to :func:`modaltool.squeal.runner.run_chunked` (``chunk_size``, ``store``,
+        ``progress``, ``workers``, ``scheduler``); default: in-process, one chunk of 4096 points.
+    """
+    from .runner import run_chunked
+
+    if x_name == y_name:
+        raise ParameterError(f"the two map axes must differ, both are {x_name!r}")
+    if method not in POINT_FUNCTIONS:
+        raise ParameterError(f"method={method!r}: choose one of {sorted(POINT_FUNCTIONS)}")
+    x, y = np.array(x, dtype=float).ravel(), np.array(y, dtype=float).ravel()
+    fixed = {k: float(v) for k, v in (fixed or {}).items()}
+    check_overrides({**fixed, x_name: x[:, None], y_name: y[None, :]})
+    gx, gy = np.meshgrid(x, y, indexing="ij")
+    run = run_chunked(POINT_FUNCTIONS[method], params, {x_name: gx.ravel(), y_name: gy.ravel()},
+                      {**(options or {}), "fixed": fixed}, **run_options)
+    fields = {k: v.reshape(x.size, y.size) for k, v in run.fields.items()}
+    return StudyMap(x_name, y_name, x, y, fields, method, fixed)
+
+
+#: Paper Fig. 13 range: 35-145 deg at 1 deg steps.
+COP_THETA_DEG = np.arange(35.0, 146.0)
+
+
+def cop_map(params: SquealParameters, mu: float, theta_deg=COP_THETA_DEG, method: str = "cea",
+            options: Mapping | None = None, **run_options) -> StudyMap:
+    """Centre-of-pressure map ``theta1 x theta2`` at friction ``mu`` (paper Fig. 13).
+
+    ``theta_deg`` (degrees, shape (n,)) is used on both axes. Other arguments as :func:`study_map`.
+    """
+    return study_map(params, "theta1_deg", theta_deg, "theta2_deg", theta_deg, {"mu": mu}, method, options, **run_options)
