@@ -51,8 +51,9 @@ SENSOR_NODES = (1, 4)
 FREQUENCY_MAX_HZ = 5200.0
 RELEASED_PA = 0.0
 APPLIED_PA = 0.6e6
-#: Default line spacing: the released doublets need 0.5 Hz (half-power bandwidth 1.26 Hz at
-#: 1190 Hz); in contact the narrowest bandwidth is 43 Hz (3802 Hz, 1.14 %), so 2 Hz loses nothing.
+#: Default line spacing: the released doublets need 0.5 Hz (half-power bandwidth 2 zeta f = 1.26 Hz
+#: at 1190 Hz); in contact the narrowest bandwidth is 30 Hz (201 Hz, 7.48 %; 15 lines at 2 Hz) and
+#: the others are 86 Hz or more, so 2 Hz loses nothing.
 DEFAULT_STEP_HZ = {RELEASED_PA: 0.5, APPLIED_PA: 2.0}
 
 #: Paper Table 1: MAC (percent) between the in-contact modes 1315, 1904, 2414, 2909, 3802, 5016 Hz.
