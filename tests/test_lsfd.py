@@ -15,7 +15,7 @@ from modaltool.campaign import build, campaign_modes
 from modaltool.errors import DimensionError, IdentificationError
 from modaltool.frf import DOF, FRFSet, FRFType
 from modaltool.ident.lsfd import lsfd, mode_shapes, real_normal_shapes
-from modaltool.ident.quality import fit_quality, mpc, mpd_deg
+from modaltool.ident.quality import fit_quality, mode_band_correlation, mpc, mpd_deg
 from modaltool.mac import mac
 from modaltool.modes import poles_from_modal
 from modaltool.synth import frf_from_residues, residues_from_real_modes
@@ -195,6 +195,20 @@ class TestQuality:
         assert np.allclose(half.correlation, 1.0) and np.allclose(half.relative_error, np.abs(1 - 0.5j))
         assert half.overall_relative_error == pytest.approx(np.abs(1 - 0.5j))
         assert np.allclose(fit_quality(m, np.zeros_like(m)).correlation, 0.0)
+
+    def test_mode_band_correlation_sees_a_wrong_mode_only(self, drum):
+        # Drop the 2909 Hz mode from the model: its window correlation falls, the others stay ~1.
+        data = drum.frf.transposed().band(1000.0, 5200.0)
+        modes = campaign_modes("0.6MPa")
+        fn, zeta = modes.natural_frequencies_hz[drum.in_band], modes.damping_ratios[drum.in_band]
+        good = lsfd(data, drum.poles[drum.in_band]).synthesized
+        missing = lsfd(data, np.delete(drum.poles[drum.in_band], 3)).synthesized
+        full = mode_band_correlation(data.frequency_hz, data.frf, good, fn, zeta)
+        assert full.min() > 1 - 1e-5  # not exact: the 201 Hz mode is left to the residual terms
+        partial = mode_band_correlation(data.frequency_hz, data.frf, missing, fn, zeta)
+        assert partial[3] < 0.9 and np.delete(partial, 3).min() > 0.99
+        with pytest.raises(DimensionError, match="2 natural frequencies but 1 damping"):
+            mode_band_correlation(data.frequency_hz, data.frf, good, fn[:2], zeta[:1])
 
     def test_errors(self):
         with pytest.raises(DimensionError, match="zero shape"):

@@ -140,3 +140,45 @@ def fit_quality(measured: np.ndarray, synthesized: np.ndarray) -> FitQuality:
         overall_correlation=min(overall, 1.0),
         overall_relative_error=float(np.sqrt(np.sum(np.abs(m - s) ** 2) / pm.sum())),
     )
+
+
+def mode_band_correlation(
+    frequency_hz: np.ndarray,
+    measured: np.ndarray,
+    synthesized: np.ndarray,
+    natural_frequencies_hz: np.ndarray,
+    damping_ratios: np.ndarray,
+    half_widths: float = 3.0,
+) -> np.ndarray:
+    """Fit correlation of each mode: synthesized vs measured over the lines around its peak.
+
+    The lines within ``f_r (1 +- half_widths zeta_r)`` (``half_widths`` half-power bandwidths
+    each side; at least the 3 lines nearest ``f_r``) of every FRF are stacked and correlated as
+    in :func:`fit_quality`: 1 when the model reproduces the measured resonance exactly.
+
+    Parameters
+    ----------
+    frequency_hz : ndarray of float, shape (n_frequencies,), Hz
+    measured, synthesized : ndarray of complex, shape (n_outputs, n_references, n_frequencies)
+    natural_frequencies_hz : ndarray of float, shape (n_modes,), Hz
+    damping_ratios : ndarray of float, shape (n_modes,)
+    half_widths : float
+        Half-width of the window in half-power bandwidths (``2 zeta f`` is one bandwidth).
+
+    Returns
+    -------
+    ndarray of float, shape (n_modes,), 0..1
+    """
+    f = np.asarray(frequency_hz, dtype=float)
+    fn = np.asarray(natural_frequencies_hz, dtype=float).reshape(-1)
+    zeta = np.asarray(damping_ratios, dtype=float).reshape(-1)
+    if fn.shape != zeta.shape:
+        raise DimensionError(f"{fn.size} natural frequencies but {zeta.size} damping ratios")
+    out = np.empty(fn.size)
+    for r in range(fn.size):  # a window per mode: n_modes is small
+        window = np.abs(f - fn[r]) <= half_widths * abs(zeta[r]) * fn[r]
+        if window.sum() < 3:
+            window = np.zeros(f.size, dtype=bool)
+            window[np.argsort(np.abs(f - fn[r]))[:3]] = True
+        out[r] = fit_quality(measured[:, :, window], synthesized[:, :, window]).overall_correlation
+    return out
