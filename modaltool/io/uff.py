@@ -183,16 +183,16 @@ def _frf_unit(path: Path, ds: UFFDataset, length: float, force: float) -> FRFUni
     f = ds.fields
     ordinate, denominator = _label(f.get("ordinate_axis_units_lab")), _label(f.get("orddenom_axis_units_lab"))
     from_label: FRFUnit | None = None
-    if "/" in ordinate and not denominator:
-        try:
-            from_label = parse_frf_unit(ordinate)
-        except DimensionError:
-            from_label = None
-    elif response_unit(ordinate) is not None:
+    if response_unit(ordinate) is not None:
         newton = force_unit(denominator) if denominator else 1.0
         if newton is not None:
             kind, factor = response_unit(ordinate)
             from_label = FRFUnit(kind, factor / newton)
+    elif "/" in ordinate and not denominator:
+        try:
+            from_label = parse_frf_unit(ordinate)
+        except DimensionError:
+            from_label = None
     spec = int(f.get("ordinate_spec_data_type", _UNKNOWN_SPEC_DATA_TYPE))
     from_spec = _FRF_TYPE_OF_SPEC.get(spec)
     if from_spec and from_label and from_spec is not from_label.frf_type:
@@ -326,20 +326,23 @@ def stated_condition(path: str | os.PathLike, datasets: Sequence[UFFDataset]) ->
 
 
 def geometry_from_datasets(path: str | os.PathLike, datasets: Sequence[UFFDataset]) -> Geometry | None:
-    """Node coordinates (m) from datasets 15 / 2411 (all of them, in file order), or ``None``."""
-    nodes, coords = [], []
+    """Node coordinates (m) from datasets 15 / 2411 (all of them, in file order) and trace lines
+    from datasets 82, or ``None`` when the file has no node."""
+    nodes, coords, traces = [], [], []
     for ds, (length, _) in zip(datasets, _unit_factors(datasets)):
+        f = ds.fields
         if ds.type in (15, 2411):
-            f = ds.fields
             nodes.append(np.asarray(f["node_nums"], dtype=float).astype(int))
             coords.append(np.column_stack([f["x"], f["y"], f["z"]]).astype(float) / length)
+        elif ds.type == 82:
+            traces.append(np.asarray(f["nodes"], dtype=float).astype(int))
     if not nodes:
         return None
     all_nodes = np.concatenate(nodes)
     unique, counts = np.unique(all_nodes, return_counts=True)
     if np.any(counts > 1):
         raise FileFormatError(path, f"node {int(unique[np.argmax(counts > 1)])} is defined twice in datasets 15/2411")
-    return Geometry(nodes=all_nodes, coordinates=np.concatenate(coords))
+    return Geometry(nodes=all_nodes, coordinates=np.concatenate(coords), trace_lines=tuple(traces))
 
 
 def describe_dataset(ds: UFFDataset) -> dict:
@@ -472,6 +475,13 @@ def _geometry_dataset(geometry: Geometry, dataset: int) -> dict:
     }
 
 
+def _trace_datasets(geometry: Geometry) -> list[dict]:
+    return [
+        {"type": 82, "trace_num": k + 1, "color": 0, "id": f"trace line {k + 1}", "nodes": line.copy()}
+        for k, line in enumerate(geometry.trace_lines)
+    ]
+
+
 def _condition_lines(pressure_pa: float | None, label: str) -> tuple[str, str]:
     pressure = f"pressure={format_pressure(pressure_pa)}" if pressure_pa is not None else "NONE"
     return pressure, f"label={label}"[:80] if label else "NONE"
@@ -493,7 +503,7 @@ def write_uff58(
     binary: bool = False,
     geometry_dataset: int = 15,
 ) -> Path:
-    """Write an FRFSet as UFF: units 164 (SI), geometry (15 or 2411) if any, one 58 per FRF.
+    """Write an FRFSet as UFF: units 164 (SI), geometry (15 or 2411, trace lines 82) if any, one 58 per FRF.
 
     Parameters
     ----------
@@ -515,7 +525,7 @@ def write_uff58(
     pressure_line, label_line = _condition_lines(frfset.condition.pressure_pa, frfset.condition.label)
     datasets = [_units_dataset()]
     if frfset.geometry is not None:
-        datasets.append(_geometry_dataset(frfset.geometry, geometry_dataset))
+        datasets += [_geometry_dataset(frfset.geometry, geometry_dataset), *_trace_datasets(frfset.geometry)]
     for i, response in enumerate(frfset.response_dofs):
         for j, reference in enumerate(frfset.reference_dofs):
             datasets.append(
@@ -537,7 +547,7 @@ def write_uff58(
 
 
 def write_uff55(path: str | os.PathLike, modal_model: ModalModel, geometry: Geometry | None = None) -> Path:
-    """Write mode shapes as UFF: units 164, geometry 15 if given, one complex-mode 55 per mode.
+    """Write mode shapes as UFF: units 164, geometry 15 (and 82) if given, one complex-mode 55 per mode.
 
     Each mode is a dataset 55 of analysis type 3 (complex eigenvalue) whose eigenvalue is the
     pole in rad/s; a DOF's component goes to its node's X/Y/Z slot with the DOF's sign applied,
@@ -556,7 +566,7 @@ def write_uff55(path: str | os.PathLike, modal_model: ModalModel, geometry: Geom
     pressure_line, label_line = _condition_lines(modal_model.condition.pressure_pa, modal_model.condition.label)
     datasets = [_units_dataset()]
     if geometry is not None:
-        datasets.append(_geometry_dataset(geometry, 15))
+        datasets += [_geometry_dataset(geometry, 15), *_trace_datasets(geometry)]
     for r, pole in enumerate(modal_model.poles):
         components = np.zeros((3, len(nodes)), dtype=complex)
         for d, value in zip(modal_model.dofs, modal_model.mode_shapes[:, r]):
