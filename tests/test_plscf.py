@@ -1,0 +1,266 @@
+"""pLSCF poles: reduced normal equations against the direct Jacobian, known poles, errors.
+
+``drum_set`` (also used by test_stabilization and test_selection) builds accelerance FRFs like the
+drum-brake fixtures from known poles (drum-campaign.md), so every assertion has a ground truth.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from modaltool.errors import DimensionError, IdentificationError, ParameterError
+from modaltool.frf import DOF, FRFSet
+from modaltool.ident import plscf as plscf_module
+from modaltool.ident.plscf import PolesByOrder, min_lines, plscf
+from modaltool.mac import mac
+from modaltool.modes import modal_from_poles, poles_from_modal
+from modaltool.synth import residues_from_real_modes, synthesize
+
+#: 0.6 MPa, brake applied (drum-campaign.md): frequency Hz, damping ratio
+APPLIED = ((201.0, 0.0748), (1315.0, 0.0327), (1904.0, 0.0608), (2414.0, 0.0474),
+           (2909.0, 0.0148), (3802.0, 0.0114), (5016.0, 0.0136))
+#: 0 MPa, released: diametral doublets (n = 2, 3, 4), the two members 1-2 Hz apart
+RELEASED = ((1189.4, 0.00053, 2), (1190.6, 0.00053, -2), (2847.0, 0.0038, 3), (2849.0, 0.0038, -3),
+            (4953.5, 0.0007, 4), (4954.5, 0.0007, -4))
+
+
+def drum_set(modes=APPLIED, n_outputs=36, reference_deg=(0.0,), noise=0.0, step_hz=1.0, seed=3) -> FRFSet:
+    """Accelerance FRFs 0-5200 Hz in polyreference orientation (references = fixed sensors).
+
+    ``modes`` rows are ``(frequency_hz, damping_ratio)`` with seeded random real shapes, or
+    ``(frequency_hz, damping_ratio, k)``: a diametral shape ``cos(k phi)`` (``k > 0``) or
+    ``sin(|k| phi)`` (``k < 0``) around the drum; outputs and references sit at angles ``phi``
+    (outputs evenly spaced, references at ``reference_deg``).
+    """
+    modes = np.asarray(modes, dtype=float)
+    poles = poles_from_modal(modes[:, 0], modes[:, 1])
+    out_angle = np.arange(n_outputs) * 2 * np.pi / n_outputs
+    ref_angle = np.radians(np.asarray(reference_deg, dtype=float))
+    if modes.shape[1] == 3:
+        k = modes[:, 2]
+
+        def shape(phi):
+            return np.where(k > 0, np.cos(np.abs(k) * phi[:, None]), np.sin(np.abs(k) * phi[:, None]))
+
+        phi_out, phi_ref = shape(out_angle), shape(ref_angle)
+    else:
+        rng = np.random.default_rng(seed)
+        phi_out = rng.standard_normal((n_outputs, len(modes)))
+        phi_ref = rng.standard_normal((ref_angle.size, len(modes)))
+    frequency = np.arange(0.0, 5200.0 + step_hz / 2, step_hz)
+    residues = residues_from_real_modes(phi_out, phi_ref, poles)
+    return synthesize(frequency, poles, residues, [DOF(i + 1, 3) for i in range(n_outputs)],
+                      [DOF(101 + j, 3) for j in range(ref_angle.size)], noise=noise, seed=seed)
+
+
+def physical(poles: np.ndarray, band=(0.0, 5200.0)) -> tuple[np.ndarray, np.ndarray]:
+    f, z = modal_from_poles(poles)
+    ok = (z > 0) & (z < 0.2) & (f > band[0]) & (f < band[1])
+    return f[ok], z[ok]
+
+
+def _direct_reduced_matrix(h, v, theta, order):
+    """M_n from the explicit Jacobian (the textbook formulation, slow)."""
+    n_out, n_ref, _ = h.shape
+    basis = np.exp(1j * np.outer(theta, np.arange(order + 1)))  # (n_lines, order+1)
+    total = 0
+    for o in range(n_out):
+        w = np.sqrt(v[min(o, v.shape[0] - 1)])
+        x = w[:, None] * basis
+        y = -(w[:, None, None] * basis[:, :, None] * h[o].T[:, None, :]).reshape(theta.size, -1)
+        r, s, t = (x.conj().T @ x).real, (x.conj().T @ y).real, (y.conj().T @ y).real
+        total = total + t - s.T @ np.linalg.solve(r, s)
+    return total
+
+
+class TestReducedNormalEquations:
+    @pytest.mark.parametrize("per_output, uneven", [(False, False), (True, False), (False, True)])
+    def test_reuse_across_orders_equals_direct_computation(self, per_output, uneven):
+        rng = np.random.default_rng(0)
+        n_out, n_ref, n_lines, top = 4, 2, 70, 7
+        theta = np.linspace(0.05, np.pi, n_lines)
+        if uneven:
+            theta = np.sort(np.concatenate([theta[:-1] + 0.3 * np.diff(theta) * rng.random(n_lines - 1), [np.pi]]))
+        h = rng.standard_normal((n_out, n_ref, n_lines)) + 1j * rng.standard_normal((n_out, n_ref, n_lines))
+        v = rng.random((n_out if per_output else 1, n_lines)) + 0.5
+        seen = []
+        for order, m in plscf_module._reduced_normal_equations(h, v, theta, top):
+            direct = _direct_reduced_matrix(h, v, theta, order)
+            assert np.linalg.norm(m - direct) <= 1e-10 * np.linalg.norm(direct)
+            seen.append(order)
+        assert seen == list(range(top + 1))
+
+    def test_chirp_z_lag_sums_equal_direct_sums(self):
+        rng = np.random.default_rng(1)
+        theta = np.linspace(0.2, np.pi, 301)
+        c = rng.standard_normal((3, 301)) + 1j * rng.standard_normal((3, 301))
+        lags = np.arange(-25, 26)
+        direct = c @ np.exp(1j * np.outer(theta, lags))
+        fast = plscf_module._lag_sums(c, theta, 25, negative=True)
+        assert np.max(np.abs(fast - direct)) <= 1e-11 * np.max(np.abs(direct))
+
+    def test_dependent_numerator_functions_are_skipped_not_failed(self):
+        # a narrow band (3000-5200 Hz mapped to 0.58 pi..pi) makes Omega^j nearly dependent at
+        # order 60; plain Cholesky fails there, the nested factor drops the dependent functions
+        theta = np.linspace(np.pi * 3000 / 5200, np.pi, 400)
+        lags = np.arange(-60, 61)
+        r = (np.exp(1j * np.outer(theta, lags)).sum(axis=0)).real[plscf_module._toeplitz_index(60)]
+        with pytest.raises(np.linalg.LinAlgError):
+            np.linalg.cholesky(r)
+        chol, kept = plscf_module._nested_cholesky(r[None])
+        assert kept[0, :15].all() and 15 < kept[0].sum() < 61
+        k = kept[0]
+        assert np.allclose(chol[0][np.ix_(k, k)] @ chol[0][np.ix_(k, k)].T, r[np.ix_(k, k)], rtol=0, atol=1e-8 * r[0, 0])
+
+
+class TestPoles:
+    def test_single_reference_is_lscf_and_finds_every_mode(self):
+        frf = drum_set()
+        result = plscf(frf, 30, band_hz=(10.0, 5200.0))
+        assert isinstance(result, PolesByOrder)
+        assert result.orders.tolist() == list(range(1, 31))
+        assert result.sampling_time_s == pytest.approx(1 / (2 * 5200.0))
+        for n in (26, 30):
+            f, z = physical(result.at_order(n)[0])
+            for f0, z0 in APPLIED:
+                hit = np.argmin(np.abs(f - f0))
+                assert abs(f[hit] - f0) <= 1e-4 * f0, (n, f0, f[hit])
+                # the 5016 Hz mode, 184 Hz under the band edge, converges more slowly (0.3 % at n = 30)
+                assert abs(z[hit] - z0) <= (0.01 if f0 > 5000 else 1e-4) * z0, (n, f0, z[hit])
+        poles, part = result.at_order(30)
+        assert np.all(poles.imag > 0) and np.all(np.diff(np.abs(poles)) >= 0)
+        assert np.allclose(part, 1.0)
+
+    def test_two_references_give_participation_of_the_reference_shapes(self):
+        modes = np.array(APPLIED)
+        frf = drum_set(reference_deg=(0.0, 90.0), seed=5)
+        result = plscf(frf, 30, band_hz=(10.0, 5200.0))
+        poles, part = result.at_order(30)
+        assert part.shape == (2, poles.size)
+        assert np.allclose(np.linalg.norm(part, axis=0), 1.0)
+        rng = np.random.default_rng(5)
+        rng.standard_normal((36, len(modes)))
+        phi_ref = rng.standard_normal((2, len(modes)))  # the same draws as drum_set
+        true_poles = poles_from_modal(modes[:, 0], modes[:, 1])
+        for r, lam in enumerate(true_poles):
+            hit = np.argmin(np.abs(poles - lam))
+            assert abs(poles[hit] - lam) <= (1e-4 if r == len(modes) - 1 else 1e-6) * abs(lam)
+            assert mac(part[:, hit], phi_ref[:, r])[0, 0] > 0.9999
+
+    def test_poles_do_not_depend_on_the_frf_scale(self):
+        frf = drum_set(modes=APPLIED[1:4], n_outputs=8, step_hz=2.0, noise=0.02)
+        base = plscf(frf, 12, band_hz=(1000.0, 3000.0))
+        scaled = FRFSet(frf.frequency_hz, frf.frf * 1e-7, frf.response_dofs, frf.reference_dofs)
+        again = plscf(scaled, 12, band_hz=(1000.0, 3000.0))
+        for n in (6, 12):
+            # rounding of the scaled data, amplified by the normal equations' condition number
+            assert np.allclose(again.at_order(n)[0], base.at_order(n)[0], rtol=1e-6)
+
+    def test_noise_one_percent(self):
+        frf = drum_set(noise=0.01)
+        f, z = physical(plscf(frf, 40, band_hz=(100.0, 5200.0)).at_order(40)[0])
+        for f0, z0 in APPLIED[1:]:
+            hit = np.argmin(np.abs(f - f0))
+            assert abs(f[hit] - f0) <= 1e-3 * f0 and abs(z[hit] - z0) <= 0.1 * z0, (f0, f[hit], z[hit])
+
+    def test_orders_subset_gives_the_same_poles_as_all_orders(self):
+        frf = drum_set(modes=APPLIED[1:4], n_outputs=6, step_hz=4.0)
+        every = plscf(frf, 16)
+        some = plscf(frf, 16, orders=[16, 8, 8])
+        assert some.orders.tolist() == [8, 16]
+        for n in (8, 16):
+            assert np.allclose(some.at_order(n)[0], every.at_order(n)[0], rtol=1e-12)
+
+    def test_band_low_and_high_edges(self):
+        frf = drum_set(modes=APPLIED[1:4], n_outputs=6, step_hz=4.0)
+        result = plscf(frf, 10, band_hz=(1000.0, 3000.0))
+        assert result.band_hz == (1000.0, 3000.0)
+        assert result.sampling_time_s == pytest.approx(1 / 6000.0)
+
+
+class TestWeighting:
+    def test_constant_weights_equal_unity(self):
+        frf = drum_set(modes=APPLIED[1:4], n_outputs=6, step_hz=4.0, noise=0.02)
+        unity = plscf(frf, 12).at_order(12)[0]
+        line = plscf(frf, 12, weighting=np.full(frf.n_frequencies, 3.0)).at_order(12)[0]
+        per_output = plscf(frf, 12, weighting=np.full((6, frf.n_frequencies), 0.1)).at_order(12)[0]
+        assert np.allclose(line, unity, rtol=1e-9) and np.allclose(per_output, unity, rtol=1e-9)
+
+    def test_zero_weight_equals_dropping_lines_on_an_uneven_axis(self):
+        frf = drum_set(modes=APPLIED[1:4], n_outputs=6, step_hz=4.0, noise=0.02)
+        drop = np.zeros(frf.n_frequencies, dtype=bool)
+        drop[100:400:3] = True
+        weights = np.where(drop, 0.0, 1.0)
+        weighted = plscf(frf, 12, weighting=weights).at_order(12)[0]
+        uneven = FRFSet(frf.frequency_hz[~drop], frf.frf[:, :, ~drop], frf.response_dofs, frf.reference_dofs)
+        assert uneven.frequency_step_hz is None
+        assert np.allclose(plscf(uneven, 12).at_order(12)[0], weighted, rtol=1e-8)
+
+    def test_per_output_weights_remove_a_corrupted_output(self):
+        frf = drum_set(modes=APPLIED[1:4], n_outputs=6, step_hz=4.0)
+        h = np.array(frf.frf)
+        h[2] *= 1 + 0.5 * np.random.default_rng(0).standard_normal(h[2].shape)  # one broken channel
+        broken = FRFSet(frf.frequency_hz, h, frf.response_dofs, frf.reference_dofs)
+        weights = np.ones((6, frf.n_frequencies))
+        weights[2] = 0.0
+        clean = plscf(frf.select(responses=[d for i, d in enumerate(frf.response_dofs) if i != 2]), 12)
+        weighted = plscf(broken, 12, weighting=weights)
+        assert np.allclose(weighted.at_order(12)[0], clean.at_order(12)[0], rtol=1e-8)
+        assert not weights[2].any() and np.array_equal(broken.frf, h)  # inputs untouched
+
+
+class TestErrors:
+    frf = drum_set(modes=APPLIED[1:3], n_outputs=3, step_hz=20.0)
+
+    def test_max_order_below_one(self):
+        with pytest.raises(ParameterError, match="max_order must be an integer >= 1, got 0"):
+            plscf(self.frf, 0)
+
+    def test_orders_out_of_range(self):
+        with pytest.raises(ParameterError, match=r"orders \[3, 12\] must lie in 1..max_order=10"):
+            plscf(self.frf, 10, orders=[3, 12])
+
+    def test_order_not_computed(self):
+        with pytest.raises(ParameterError, match="order 7 was not computed"):
+            plscf(self.frf, 10, orders=[4, 6]).at_order(7)
+
+    def test_too_few_lines(self):
+        need = min_lines(40, 3, 1)
+        with pytest.raises(IdentificationError, match=rf"band 1000-2000 Hz has 51 lines; order 40 .* needs at least {need}"):
+            plscf(self.frf, 40, band_hz=(1000.0, 2000.0))
+
+    def test_band_outside_data(self):
+        with pytest.raises(DimensionError, match=r"band 1000:6000 Hz lies outside the data \(0-5200 Hz\)"):
+            plscf(self.frf, 4, band_hz=(1000.0, 6000.0))
+
+    def test_band_reversed(self):
+        with pytest.raises(DimensionError, match="band 3000:1000 Hz: the low edge must be below"):
+            plscf(self.frf, 4, band_hz=(3000.0, 1000.0))
+
+    def test_band_without_lines(self):
+        with pytest.raises(DimensionError, match="holds 1 lines"):
+            plscf(self.frf, 4, band_hz=(1001.0, 1030.0))
+
+    def test_weighting_name(self):
+        with pytest.raises(ParameterError, match="weighting 'inverse' unknown"):
+            plscf(self.frf, 4, weighting="inverse")
+
+    def test_weighting_shape(self):
+        with pytest.raises(DimensionError, match=r"weighting shape \(5,\) must be \(261,\) or \(3, 261\)"):
+            plscf(self.frf, 4, weighting=np.ones(5))
+
+    def test_weighting_negative(self):
+        with pytest.raises(DimensionError, match="weighting must be real, finite and >= 0"):
+            plscf(self.frf, 4, weighting=-np.ones(261))
+
+    def test_weighting_zero_in_the_band(self):
+        w = np.ones((3, 261))
+        w[:, 40:120] = 0
+        with pytest.raises(DimensionError, match="weighting is zero on every line of the band 1000-2000 Hz"):
+            plscf(self.frf, 4, weighting=w, band_hz=(1000.0, 2000.0))
+
+    def test_zero_frf(self):
+        zero = FRFSet(self.frf.frequency_hz, np.zeros(self.frf.frf.shape), self.frf.response_dofs, self.frf.reference_dofs)
+        with pytest.raises(IdentificationError, match="the FRFs are zero everywhere in the band 0-5200 Hz"):
+            plscf(zero, 4)
