@@ -22,6 +22,7 @@ from .workspace import to_json
 #: Sub-command modules, in the order ``modaltool --help`` lists them.
 COMMANDS: tuple[str, ...] = (
     "info",
+    "mac",
     "report",
 )
 
