@@ -310,3 +310,22 @@ class TestUFF55:
         path = write_uff58(tmp_path / "f.uff", small_set(1, 1, geometry=False))
         with pytest.raises(FileFormatError, match=r"f.uff: holds no mode shape \(dataset 55.*it holds: 1 x 164 units, 1 x 58 frequency response function"):
             read_uff55(path)
+
+
+class TestAxisPrecision:
+    # An FFT axis: 8000 Hz sampling, 4096-point blocks: a 1.953125 Hz step (7 significant digits).
+    freq = 1000.5 + np.arange(2049) * 8000 / 4096
+
+    def frfs(self) -> FRFSet:
+        base = small_set(1, 1, geometry=False, n_freq=self.freq.size)
+        return FRFSet(self.freq, base.frf, base.response_dofs, base.reference_dofs)
+
+    def test_ascii_keeps_7_digit_start_and_step(self, tmp_path):
+        got = read_frf(write_uff58(tmp_path / "a.uff", self.frfs()))
+        np.testing.assert_allclose(got.frequency_hz, self.freq, rtol=1e-14)
+        assert describe_file(tmp_path / "a.uff")["datasets"][1]["abscissa_step"] == 1.953125
+
+    def test_binary_writes_an_axis_its_header_cannot_hold_point_by_point(self, tmp_path):
+        got = read_frf(write_uff58(tmp_path / "b.uff", self.frfs(), binary=True))
+        np.testing.assert_array_equal(got.frequency_hz, self.freq)
+        assert read_datasets(tmp_path / "b.uff")[1].fields["abscissa_spacing"] == 0

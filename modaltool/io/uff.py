@@ -494,7 +494,34 @@ def _write(path: str | os.PathLike, datasets: list[dict]) -> Path:
     with atomic_path(path) as tmp:
         # A fresh temporary file in 'add' mode: 'overwrite' reopens the file and loses 58b data.
         pyuff.UFF(str(tmp)).write_sets([dict(d) for d in datasets], mode="add")
+        if not any(d.get("binary") for d in datasets):
+            _precise_abscissa(tmp, [d for d in datasets if d["type"] == 58])
     return Path(path)
+
+
+def _precise_abscissa(path: Path, frfs: list[dict]) -> None:
+    """Rewrite the even-axis start and step of each ASCII 58 with 7 significant digits.
+
+    pyuff writes them as E13.5 (6 digits: a 1.953125 Hz step drifts by 0.02 Hz over 4096
+    lines); E13.6 is the most the 13-character field holds with a separating blank.
+    """
+    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    headers = iter(frfs)
+    for k in range(len(lines) - 8):
+        if lines[k].rstrip("\r\n") == "    -1" and lines[k + 1][:6] == "    58":
+            d = next(headers)
+            if d["abscissa_spacing"]:
+                step = (d["x"][-1] - d["x"][0]) / (len(d["x"]) - 1)
+                record = lines[k + 8]
+                lines[k + 8] = f"{record[:30]}{d['x'][0]:13.6e}{step:13.6e}{record[56:]}"
+    path.write_text("".join(lines), encoding="utf-8")
+
+
+def _exact_even_axis(freq: np.ndarray) -> bool:
+    """Whether pyuff's 58b header (start and step with 6 digits) holds the axis exactly."""
+    step = (freq[-1] - freq[0]) / (freq.size - 1)
+    rebuilt = float(f"{freq[0]:13.5e}") + np.arange(freq.size) * float(f"{step:13.5e}")
+    return bool(np.max(np.abs(rebuilt - freq)) <= 1e-9 * step)
 
 
 def write_uff58(
@@ -514,14 +541,16 @@ def write_uff58(
 
     Notes
     -----
-    Precision: ASCII 58 writes values with 12 significant digits, 58b as exact doubles. An evenly
-    spaced axis is written as start and step (E13.5, 6 significant digits: choose steps such as
-    0.5 Hz or 1.25 Hz that it holds exactly); an uneven axis as one value per line (6 digits).
+    Precision: ASCII 58 writes values with 12 significant digits, 58b as exact doubles. ASCII
+    writes an even axis as start and step with 7 significant digits (exact for steps such as
+    0.5 Hz or 1.953125 Hz) and an uneven axis point by point with 6; 58b writes the axis exactly
+    (start and step when its 6-digit header holds them, else point by point as doubles).
     ID line 2 carries ``pressure=<p>MPa`` and line 3 ``label=<label>`` (see docs/formats.md).
     """
     kind = frfset.frf_type
     freq = frfset.frequency_hz
-    even = frfset.frequency_step_hz is not None
+    # 58b stores an axis its 6-digit header cannot hold point by point, as exact doubles.
+    even = frfset.frequency_step_hz is not None and (not binary or _exact_even_axis(freq))
     pressure_line, label_line = _condition_lines(frfset.condition.pressure_pa, frfset.condition.label)
     datasets = [_units_dataset()]
     if frfset.geometry is not None:
