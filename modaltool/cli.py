@@ -24,6 +24,9 @@ COMMANDS: tuple[str, ...] = (
     "info",
     "mac",
     "report",
+    "sweep",
+    "map",
+    "design",
 )
 
 EXIT_USAGE = 2

@@ -280,3 +280,125 @@ def cop_map(params: SquealParameters, mu: float, theta_deg=COP_THETA_DEG, method
     ``theta_deg`` (degrees, shape (n,)) is used on both axes. Other arguments as :func:`study_map`.
     """
     return study_map(params, "theta1_deg", theta_deg, "theta2_deg", theta_deg, {"mu": mu}, method, options, **run_options)
+
+
+@dataclass(frozen=True)
+class TransientSweep:
+    """Non-linear transients along one study variable (e.g. amplitude vs mu, paper Fig. 10 / 11).
+
+    Attributes
+    ----------
+    variable : str
+    values : ndarray of float, shape (n,)
+    fields : dict of str to ndarray, each shape (n,)
+        :func:`transient_fields` outputs (``grows``, ``amplitude_m``, ``frequency_hz`` ...).
+    fixed : dict of str to float
+    """
+
+    variable: str
+    values: np.ndarray
+    fields: dict
+    fixed: dict
+
+
+def transient_sweep(params: SquealParameters, variable: str, values, fixed: Mapping[str, float] | None = None,
+                    options: Mapping | None = None) -> TransientSweep:
+    """Limit-cycle amplitude, verdict and frequency of transients along ``variable`` (batched)."""
+    values = np.array(values, dtype=float).ravel()
+    fixed = {k: float(v) for k, v in (fixed or {}).items()}
+    fields = transient_fields(params, {variable: values}, {**(options or {}), "fixed": fixed})
+    return TransientSweep(variable, values, fields, fixed)
+
+
+@dataclass(frozen=True)
+class FrictionSweep:
+    """Friction-coefficient sweep: CEA root locus, critical friction, and optionally transients.
+
+    Attributes
+    ----------
+    root_locus : modaltool.squeal.cea.RootLocus
+        Both modes over ``mu`` (shape (n_mu, 2) fields).
+    critical : modaltool.squeal.cea.CriticalFriction or None
+        First instability in the swept range (None: stable throughout).
+    transient : TransientSweep or None
+        Limit-cycle amplitude vs mu (on ``transient_mu``), when asked for.
+    """
+
+    root_locus: cea.RootLocus
+    critical: cea.CriticalFriction | None
+    transient: TransientSweep | None
+
+
+def friction_sweep(params: SquealParameters, mu, transient_mu=None, options: Mapping | None = None) -> FrictionSweep:
+    """Root locus over ``mu`` (shape (n_mu,), increasing) and transients at ``transient_mu`` (optional)."""
+    locus = cea.root_locus(params, mu)
+    critical = cea.critical_friction(params, (float(locus.mu[0]), float(locus.mu[-1])))
+    runs = None if transient_mu is None else transient_sweep(params, "mu", transient_mu, options=options)
+    return FrictionSweep(locus, critical, runs)
+
+
+@dataclass(frozen=True)
+class CriticalSpeed:
+    """Belt speed below which the low-speed limit cycle appears, per value of a study variable (Fig. 9, 12).
+
+    Attributes
+    ----------
+    variable : str
+        ``"mu"`` (Fig. 9) or ``"normal_load"`` (Fig. 12), say.
+    values : ndarray of float, shape (n,)
+    lower_m_per_s, upper_m_per_s : ndarray of float, shape (n,), m/s
+        Final bisection bracket: the run grows at ``lower`` and does not at ``upper``. Where the
+        run grows over the whole range both equal the top of the range, where it never grows
+        both equal the bottom.
+    grows_everywhere, grows_nowhere : ndarray of bool, shape (n,)
+        The verdict did not change over the range.
+    speed_range : tuple of float, m/s
+    fixed : dict of str to float
+    """
+
+    variable: str
+    values: np.ndarray
+    lower_m_per_s: np.ndarray
+    upper_m_per_s: np.ndarray
+    grows_everywhere: np.ndarray
+    grows_nowhere: np.ndarray
+    speed_range: tuple[float, float]
+    fixed: dict
+
+    @property
+    def critical_m_per_s(self) -> np.ndarray:
+        """Geometric mean of the bracket, m/s, shape (n,)."""
+        return np.sqrt(self.lower_m_per_s * self.upper_m_per_s)
+
+
+def critical_speed(params: SquealParameters, variable: str, values, speed_range=(0.001, 0.4), rtol: float = 0.02,
+                   fixed: Mapping[str, float] | None = None, options: Mapping | None = None) -> CriticalSpeed:
+    """Critical belt speed by bisection (in log speed) on the transient verdict, batched over ``values``.
+
+    Every bisection step integrates all values at once (one batched transient at the midpoints).
+    The verdict is assumed to switch once over ``speed_range`` (grows below, decays above); the
+    bracket ratio ends below ``1 + rtol``.
+    """
+    low, high = (float(v) for v in speed_range)
+    if not 0 < low < high:
+        raise ParameterError(f"speed range ({low!r}, {high!r}) m/s must satisfy 0 < low < high")
+    if not 0 < rtol < 1:
+        raise ParameterError(f"rtol={rtol!r} must be in (0, 1)")
+    values = np.array(values, dtype=float).ravel()
+    fixed = {k: float(v) for k, v in (fixed or {}).items()}
+    opts = {**(options or {}), "fixed": fixed}
+
+    def grows(at: np.ndarray, speed: np.ndarray) -> np.ndarray:
+        return transient_fields(params, {variable: at, "belt_speed": speed}, opts)["grows"]
+
+    n = values.size
+    ends = grows(np.tile(values, 2), np.repeat([low, high], n))
+    at_low, at_high = ends[:n], ends[n:]
+    everywhere = at_low & at_high
+    lo, hi = np.where(everywhere, high, low), np.where(at_low, high, low)
+    active = at_low & ~at_high
+    while (todo := np.flatnonzero(active & (hi / lo > 1 + rtol))).size:
+        mid = np.sqrt(lo[todo] * hi[todo])
+        g = grows(values[todo], mid)
+        lo[todo], hi[todo] = np.where(g, mid, lo[todo]), np.where(g, hi[todo], mid)
+    return CriticalSpeed(variable, values, lo, hi, everywhere, ~at_low, (low, high), fixed)

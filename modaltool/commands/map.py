@@ -1,0 +1,135 @@
+"""``modaltool map cop|generic``: stability maps of the squeal model (CEA, and transients on request)."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..workspace import write_json
+from .sweep import (
+    add_model_arguments, add_run_arguments, axis_arg, finite_or_none, load_model, run_options, save_figures,
+    study_folder, write_csv,
+)
+
+NAME = "map"
+HELP = "stability maps: centre of pressure theta1 x theta2 (Fig. 13) or any two model parameters"
+DESCRIPTION = (
+    HELP
+    + ".\n\n"
+    "  map cop      theta1 x theta2 at --mu (default 35-145 deg at 1 deg steps)\n"
+    "  map generic  --x NAME:START:STOP:NUM --y NAME:START:STOP:NUM, e.g.\n"
+    "               --x mu:0.1:0.5:81 --y k3:100e6:900e6:81, or --x mu:0.1:0.6:51 --y zeta:0.005:0.1:40\n\n"
+    "Variables: any model parameter (m, c1, c2, k1..k4 in SI, normal_load N, belt_speed m/s,\n"
+    "theta1_deg, theta2_deg), mu, zeta (damping ratio of both dampers), contact_scale (factor on k3, k4).\n"
+    "Every unstable point is classified: flutter (complex pair, Re > 0: squeal, with its frequency)\n"
+    "or divergence (real eigenvalue > 0: static instability, not squeal). --transient also integrates\n"
+    "the non-linear model at every point and draws the two verdicts side by side.\n"
+    "Large maps run in chunks (progress bar), resume from WORKSPACE/studies/chunks/ when re-run,\n"
+    "and can run on Dask (--workers N, --scheduler ADDRESS). Results: WORKSPACE/studies/map-<kind>/."
+)
+
+
+def variable_axis_arg(text: str) -> tuple[str, np.ndarray]:
+    """argparse type: ``NAME:START:STOP:NUM`` or ``NAME:V1,V2,...``."""
+    name, sep, rest = text.partition(":")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"{text!r} must be NAME:START:STOP:NUM, e.g. mu:0.1:0.5:81")
+    return name, axis_arg(rest)
+
+
+def fixed_arg(text: str) -> tuple[str, float]:
+    """argparse type: ``NAME=VALUE``."""
+    name, sep, value = text.partition("=")
+    try:
+        if not sep or not name:
+            raise ValueError(text)
+        return name, float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} must be NAME=VALUE, e.g. theta1_deg=40") from None
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("kind", choices=["cop", "generic"], help="centre-of-pressure map or any two variables")
+    parser.add_argument("--mu", type=float, default=None, help="friction coefficient held fixed, ratio (cop default 0.5)")
+    parser.add_argument("--theta", type=axis_arg, default=None, metavar="RANGE", help="cop: angles on both axes, deg, START:STOP:NUM (default 35:145:111)")
+    parser.add_argument("--x", type=variable_axis_arg, default=None, metavar="NAME:START:STOP:NUM", help="generic: x axis variable and values (unit of the variable)")
+    parser.add_argument("--y", type=variable_axis_arg, default=None, metavar="NAME:START:STOP:NUM", help="generic: y axis variable and values (unit of the variable)")
+    parser.add_argument("--fix", type=fixed_arg, action="append", default=[], metavar="NAME=VALUE", help="hold another variable at a value (unit of the variable); repeatable")
+    parser.add_argument("--transient", action="store_true", help="also integrate the non-linear model at every point and compare")
+    parser.add_argument("--duration", type=float, default=0.05, metavar="S", help="transient length, s (default 0.05)")
+    parser.add_argument("--dt", type=float, default=None, metavar="S", help="largest transient step, s (default the integrator's 1e-6)")
+    add_model_arguments(parser)
+    add_run_arguments(parser)
+
+
+def _axes(args) -> tuple[str, np.ndarray, str, np.ndarray, dict]:
+    fixed = dict(args.fix)
+    if args.kind == "cop":
+        if args.x is not None or args.y is not None:
+            raise ParameterError("--x/--y are for 'map generic'; 'map cop' takes --theta")
+        theta = args.theta if args.theta is not None else np.arange(35.0, 146.0)
+        fixed["mu"] = 0.5 if args.mu is None else args.mu
+        return "theta1_deg", theta, "theta2_deg", theta, fixed
+    if args.x is None or args.y is None:
+        raise ParameterError("'map generic' needs --x NAME:START:STOP:NUM and --y NAME:START:STOP:NUM")
+    if args.mu is not None:
+        fixed["mu"] = args.mu
+    (xn, x), (yn, y) = args.x, args.y
+    clash = {xn, yn} & set(fixed)
+    if clash:
+        raise ParameterError(f"{sorted(clash)} is both a map axis and held fixed")
+    return xn, x, yn, y, fixed
+
+
+def _csv_columns(m) -> dict:
+    gx, gy = np.meshgrid(m.x, m.y, indexing="ij")
+    return {m.x_name: gx, m.y_name: gy, **{k: v for k, v in m.fields.items()}}
+
+
+def run(args, console) -> dict:
+    from ..plots.maps import comparison_figure, map_figure
+    from ..squeal.sweep import study_map
+
+    params, source = load_model(args, console)
+    console.echo(f"model: {source}")
+    xn, x, yn, y, fixed = _axes(args)
+    folder = study_folder(args, f"map-{args.kind}")
+    options, bar = run_options(args, console, "CEA map")
+    try:
+        cea_map = study_map(params, xn, x, yn, y, fixed, "cea", **options)
+    finally:
+        bar.close()
+    s = cea_map.stability
+    n_flutter, n_divergence = int(np.count_nonzero(s.flutter)), int(np.count_nonzero(s.divergence & ~s.flutter))
+    console.echo(f"{xn} x {yn}: {x.size} x {y.size} points at {fixed}; CEA: {n_flutter} flutter (squeal), "
+                 f"{n_divergence} divergence only, {int(np.count_nonzero(s.stable))} stable")
+    files = {"cea_csv": write_csv(folder / "cea_map.csv", _csv_columns(cea_map)),
+             "cea_figure": save_figures(args, map_figure(cea_map), folder / "cea_map.png")}
+    result = {
+        "kind": args.kind, "model": source, "parameters": params.to_dict(), "x_name": xn, "x": x, "y_name": yn, "y": y,
+        "fixed": fixed, "n_points": int(x.size * y.size), "n_flutter": n_flutter, "n_divergence": n_divergence,
+        "n_stable": int(np.count_nonzero(s.stable)),
+    }
+    if args.transient:
+        opts = {"duration_s": args.duration, **({"dt_s": args.dt} if args.dt is not None else {})}
+        options, bar = run_options(args, console, "transient map")
+        try:
+            tr_map = study_map(params, xn, x, yn, y, fixed, "transient", opts, **options)
+        finally:
+            bar.close()
+        differ = cea_map.unstable != tr_map.unstable
+        n_grows = int(np.count_nonzero(tr_map.unstable))
+        console.echo(f"transient: {n_grows} grow into a limit cycle; verdicts differ at {int(np.count_nonzero(differ))} points")
+        files["transient_csv"] = write_csv(folder / "transient_map.csv", _csv_columns(tr_map))
+        files["comparison_figure"] = save_figures(args, comparison_figure(cea_map, tr_map), folder / "cea_vs_transient.png")
+        result.update({"n_grows": n_grows, "n_differ": int(np.count_nonzero(differ)),
+                       "differ_points": [[float(cea_map.x[i]), float(cea_map.y[j])] for i, j in zip(*np.nonzero(differ))]})
+    write_json(folder / "map.json", {**result, "files": files})
+    files["json"] = str(folder / "map.json")
+    result["files"] = files
+    if x.size * y.size <= 400:
+        result["flutter"], result["divergence"] = s.flutter, s.divergence
+        result["flutter_frequency_hz"] = finite_or_none(s.flutter_frequency_hz)
+    return result
