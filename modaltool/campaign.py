@@ -28,7 +28,9 @@ made to reproduce paper Table 1 exactly (see :func:`shapes_with_gram`).
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+import os
+from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Sequence
 
 import numpy as np
@@ -39,6 +41,7 @@ from .mac import mac
 from .modes import poles_from_modal
 from .synth import residues_from_real_modes, synthesize
 from .units import format_pressure, parse_pressure
+from .workspace import write_json
 
 RADIUS_M = 0.1
 N_POINTS = 36
@@ -457,6 +460,7 @@ def build(
     noise: float = 0.0,
     seed: int = 0,
     frequency_step_hz: float | None = None,
+    frequency_band_hz: tuple[float, float] | None = None,
 ) -> tuple[FRFSet, dict]:
     """One variant of the drum campaign: its FRFs and its ground truth.
 
@@ -472,6 +476,9 @@ def build(
         Seed of the noise (``numpy.random.default_rng(seed)``).
     frequency_step_hz : float, optional
         Line spacing, Hz; default 0.5 Hz at 0 MPa and 2 Hz at 0.6 MPa.
+    frequency_band_hz : (float, float), optional
+        Keep only the lines in ``low <= f <= high`` Hz (the noise is drawn on the full axis
+        first, so a band of a noisy variant is a slice of the full-band variant).
 
     Returns
     -------
@@ -486,7 +493,10 @@ def build(
     points = point_dofs()
     key = format_pressure(modes.pressure_pa)
     state = "released" if modes.pressure_pa == RELEASED_PA else "applied"
-    recipe = f"modaltool.campaign.build({key!r}, n_references={n_references}, noise={noise!r}, seed={seed}, frequency_step_hz={step!r})"
+    recipe = (
+        f"modaltool.campaign.build({key!r}, n_references={n_references}, noise={noise!r}, seed={seed}, "
+        f"frequency_step_hz={step!r}, frequency_band_hz={frequency_band_hz!r})"
+    )
     frfs = frf_from_modes(
         frequency_axis(step),
         modes.natural_frequencies_hz,
@@ -502,6 +512,8 @@ def build(
         seed=seed,
         source=(recipe,),
     )
+    if frequency_band_hz is not None:
+        frfs = frfs.band(*frequency_band_hz)
     return frfs, ground_truth(modes, sensors, frfs, noise, seed, recipe)
 
 
@@ -563,3 +575,130 @@ def ground_truth(modes: CampaignModes, sensors: Sequence[DOF], frfs: FRFSet, noi
         "geometry": {"nodes": geo.nodes.tolist(), "coordinates_m": geo.coordinates.tolist(), "radius_m": RADIUS_M,
                      "direction": "DOF +X is radial outward at each node; nodes at 10 (node - 1) deg"},
     }
+
+
+# --- the committed fixture files ----------------------------------------------------------------
+@dataclass(frozen=True)
+class FixtureVariant:
+    """One committed fixture file: which campaign variant, in which format.
+
+    Attributes
+    ----------
+    file_name : str
+        Data file name in ``fixtures/``; the truth goes beside it as ``<stem>.truth.json``.
+    condition : str
+        ``'0MPa'`` or ``'0.6MPa'``.
+    n_references : int
+        Fixed accelerometers, 1 or 2.
+    noise : float
+        Proportional noise level (ratio).
+    seed : int
+        Noise seed.
+    frequency_band_hz : (float, float) or None
+        Lines kept, Hz; None for 0-5200 Hz.
+    file_format : str
+        ``'uff58b'`` (binary doubles), ``'uff58'`` (ASCII, 12 digits) or ``'csv'``.
+    significant_digits : int or None
+        Real and imaginary parts rounded to this many significant digits before writing
+        (shorter CSV text); None writes the doubles as computed.
+    """
+
+    file_name: str
+    condition: str
+    n_references: int
+    noise: float = 0.0
+    seed: int = 0
+    frequency_band_hz: tuple[float, float] | None = None
+    file_format: str = "uff58b"
+    significant_digits: int | None = None
+
+    @property
+    def truth_name(self) -> str:
+        """File name of the ground-truth JSON beside the data file."""
+        return self.file_name.rsplit(".", 1)[0] + ".truth.json"
+
+
+#: The fixtures committed in ``fixtures/`` (about 24 MB together). The 0 MPa files keep
+#: 1000-5200 Hz: no released mode lies below 1190 Hz, and 0.5 Hz lines over 0-5200 Hz would add
+#: 2.4 MB (UFF) and 1.6 MB (CSV) of mass line only. CSV values keep 7 significant digits (float32
+#: precision, relative 5e-8), which halves the text; UFF 58b holds exact doubles.
+FIXTURE_VARIANTS: tuple[FixtureVariant, ...] = (
+    FixtureVariant("drum_0.6MPa_2ref.uff", "0.6MPa", 2),
+    FixtureVariant("drum_0.6MPa_2ref_noisy.uff", "0.6MPa", 2, noise=0.01, seed=0),
+    FixtureVariant("drum_0.6MPa_1ref.csv", "0.6MPa", 1, file_format="csv", significant_digits=7),
+    FixtureVariant("drum_0MPa_2ref.uff", "0MPa", 2, frequency_band_hz=(1000.0, 5200.0)),
+    FixtureVariant(
+        "drum_0MPa_1ref.csv", "0MPa", 1, frequency_band_hz=(1000.0, 5200.0), file_format="csv", significant_digits=7
+    ),
+)
+
+
+def round_significant(values: np.ndarray, digits: int) -> np.ndarray:
+    """Real and imaginary parts rounded to ``digits`` significant decimal digits.
+
+    Parameters
+    ----------
+    values : ndarray of complex
+    digits : int
+        Significant digits kept (1..17).
+
+    Returns
+    -------
+    ndarray of complex, same shape; each part is the double nearest its ``%.{digits}g`` text,
+    so ``repr`` writes it back in at most ``digits`` digits.
+    """
+    if not 1 <= digits <= 17:
+        raise ParameterError(f"significant digits {digits!r} must be 1..17")
+    values = np.asarray(values, dtype=complex)
+    with np.errstate(divide="ignore"):
+        exponent = np.floor(np.log10(np.abs(np.stack([values.real, values.imag]))))
+    exponent[~np.isfinite(exponent)] = 0
+    # scale by an exact power of ten, round half-even, scale back: the %.Ng text's double
+    # (checked against float(f"{x:.{digits}g}") in the tests)
+    parts = [
+        np.round(part * 10.0 ** (digits - 1 - e)) / 10.0 ** (digits - 1 - e) for part, e in zip((values.real, values.imag), exponent)
+    ]
+    return parts[0] + 1j * parts[1]
+
+
+def fixture_data(variant: FixtureVariant) -> tuple[FRFSet, dict]:
+    """The FRFs and truth of a committed fixture, exactly as written to its file.
+
+    Parameters
+    ----------
+    variant : FixtureVariant
+    """
+    frfs, truth = build(
+        variant.condition, variant.n_references, variant.noise, variant.seed, frequency_band_hz=variant.frequency_band_hz
+    )
+    if variant.significant_digits is not None:
+        frfs = replace(frfs, frf=round_significant(frfs.frf, variant.significant_digits))
+    truth = dict(truth, file=variant.file_name, file_format=variant.file_format, significant_digits=variant.significant_digits)
+    return frfs, truth
+
+
+def write_fixture(variant: FixtureVariant, folder: "str | os.PathLike") -> tuple[Path, Path]:
+    """Write a fixture's data file and its ``.truth.json`` into ``folder`` (atomically).
+
+    Parameters
+    ----------
+    variant : FixtureVariant
+    folder : path-like
+        Created if missing.
+
+    Returns
+    -------
+    (data_path, truth_path)
+    """
+    from .io import write_csv_frf, write_uff58
+
+    if variant.file_format not in ("uff58b", "uff58", "csv"):
+        raise ParameterError(f"fixture {variant.file_name}: unknown file format {variant.file_format!r} (uff58b, uff58, csv)")
+    folder = Path(folder)
+    frfs, truth = fixture_data(variant)
+    data_path = folder / variant.file_name
+    if variant.file_format == "csv":
+        write_csv_frf(data_path, frfs)
+    else:
+        write_uff58(data_path, frfs, binary=variant.file_format == "uff58b")
+    return data_path, write_json(folder / variant.truth_name, truth)

@@ -281,3 +281,76 @@ class TestShapeConstruction:
             campaign.frf_from_modes(
                 np.linspace(0, 10, 3), [5.0], [0.01], np.ones((36, 1)), campaign.point_dofs(), [DOF(40, 1)]
             )
+
+
+# --- the committed files ------------------------------------------------------------------------
+VARIANTS = {v.file_name: v for v in campaign.FIXTURE_VARIANTS}
+
+
+@pytest.mark.parametrize("name", sorted(VARIANTS))
+class TestCommittedFiles:
+    def test_file_holds_the_generated_data(self, name):
+        from modaltool.io import read_frf
+
+        variant = VARIANTS[name]
+        expected, _ = campaign.fixture_data(variant)
+        frfs = read_frf(FIXTURES / name)
+        # 58b holds exact doubles; the CSV writer writes round-trip text of the rounded values
+        np.testing.assert_array_equal(frfs.frf, expected.frf)
+        np.testing.assert_array_equal(frfs.frequency_hz, expected.frequency_hz)
+        assert frfs.response_dofs == expected.response_dofs
+        assert frfs.reference_dofs == expected.reference_dofs
+        assert frfs.frf_type == expected.frf_type
+        assert frfs.condition.pressure_pa == expected.condition.pressure_pa
+        if variant.file_format != "csv":  # UFF carries the geometry (dataset 15, 6 digits)
+            np.testing.assert_allclose(frfs.geometry.coordinates, campaign.geometry().coordinates, atol=1e-6)
+
+    def test_truth_matches_the_file(self, name):
+        from modaltool.io import read_frf
+
+        variant = VARIANTS[name]
+        truth = json.loads((FIXTURES / variant.truth_name).read_text(encoding="utf-8"))
+        _, generated = campaign.fixture_data(variant)
+        assert {k: v for k, v in truth.items() if k != "modaltool_version"} == {
+            k: v for k, v in generated.items() if k != "modaltool_version"
+        }
+        frfs = read_frf(FIXTURES / name)
+        assert [str(d) for d in frfs.response_dofs] == truth["sensor_dofs"] == truth["response_dofs"]
+        assert [str(d) for d in frfs.reference_dofs] == truth["dofs"] == truth["reference_dofs"]
+        assert frfs.condition.pressure_pa == truth["pressure_pa"]
+        assert frfs.n_frequencies == truth["n_frequencies"]
+        assert frfs.frequency_hz[0] == truth["frequency_min_hz"]
+        assert frfs.frequency_hz[-1] == truth["frequency_max_hz"]
+        assert frfs.frequency_step_hz == pytest.approx(truth["frequency_step_hz"], rel=1e-12)
+        assert frfs.frf_type.name.lower() == truth["frf_type"] == "accelerance"
+
+
+def test_generator_reproduces_a_committed_file_bit_for_bit(tmp_path):
+    variant = VARIANTS["drum_0.6MPa_1ref.csv"]
+    data, truth = campaign.write_fixture(variant, tmp_path)
+    assert data.read_bytes() == (FIXTURES / variant.file_name).read_bytes()
+
+
+def test_committed_total_size_is_bounded():
+    total = sum(p.stat().st_size for p in FIXTURES.iterdir() if p.is_file())
+    assert total < 25e6
+
+
+def test_round_significant_matches_printf_rounding():
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal(2000) * 10.0 ** rng.uniform(-8, 4, 2000)
+    z = campaign.round_significant(x - 1j * x[::-1], 7)
+    np.testing.assert_array_equal(z.real, [float(f"{v:.7g}") for v in x])
+    assert max(len(repr(float(v))) for v in z.real) <= 13  # 7 digits, sign, point, exponent
+    assert campaign.round_significant(np.zeros(2, complex), 7).tolist() == [0j, 0j]
+
+
+def test_round_significant_refuses_bad_digits():
+    with pytest.raises(ParameterError, match="significant digits 0 must be 1..17"):
+        campaign.round_significant(np.ones(2), 0)
+
+
+def test_write_fixture_refuses_unknown_format(tmp_path):
+    bad = campaign.FixtureVariant("x.mat", "0.6MPa", 1, file_format="mat")
+    with pytest.raises(ParameterError, match=r"fixture x.mat: unknown file format 'mat'"):
+        campaign.write_fixture(bad, tmp_path)
