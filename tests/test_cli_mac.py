@@ -151,6 +151,8 @@ class TestAgainst:
         assert result["pair"]["mode_frequencies_hz"] == [1904.0, 2414.0]
         assert result["pair"]["runner_up"][0]["mode_frequencies_hz"] == [2414.0, 2909.0]
         applied, released = campaign.campaign_modes("0.6MPa"), campaign.campaign_modes("0MPa")
+        # the ring FFT finds the order each campaign shape was designed from
+        assert result["diametral_orders"] == list(applied.diametral_orders[1:])
         # the campaign's "pure 2nd diametral" contact mode (3802 Hz) descends from a released order-2 mode
         descends = {p["mode_frequencies_hz"][0]: p["mode_indices"][1] for p in result["cross"]["pairs"]}
         assert released.diametral_orders[descends[3802.0]] == 2 == applied.diametral_orders[5]

@@ -164,6 +164,7 @@ def run(args: argparse.Namespace, console) -> dict:
         "min_frequency_hz": pair.min_frequency_hz,
         "dofs": [str(d) for d in pair.dofs],
         "mac_percent": (100 * pair.auto_mac).tolist(),
+        "diametral_orders": None if pair.orders is None else pair.orders.tolist(),
         "pair": record,
         "warnings": list(pair.warnings),
         "files": files,
