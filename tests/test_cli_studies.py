@@ -1,0 +1,111 @@
+"""The study commands from the CLI: sweep, map, design (teoh2013 preset, small grids)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from modaltool.cli import main
+from modaltool.squeal.params import dump_parameters
+from modaltool.squeal.model import TEOH2013
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _json(capsys, *argv):
+    code, out, err = _run(capsys, *argv, "--json")
+    assert code == 0, err
+    return json.loads(out), err
+
+
+def test_sweep_mu_root_locus(capsys, workspace):
+    data, err = _json(capsys, "sweep", "mu", "--mu", "0:0.6:61", "--workspace", str(workspace))
+    assert data["critical_mu"] == pytest.approx(0.4314, abs=5e-5)
+    assert data["squeal_frequency_hz"] == pytest.approx(2012.6, abs=0.1)
+    assert "mu_c = 0.4314" in err
+    folder = workspace / "studies" / "sweep-mu"
+    rows = np.genfromtxt(folder / "root_locus.csv", delimiter=",", names=True)
+    assert rows.size == 61 and rows["frequency_1_hz"][0] == pytest.approx(1719.7, abs=0.1)
+    assert (folder / "friction_sweep.png").stat().st_size > 0
+    assert json.loads((folder / "sweep.json").read_text())["critical_mu"] == data["critical_mu"]
+
+
+def test_map_cop_reference_point(capsys, workspace):
+    data, _ = _json(capsys, "map", "cop", "--mu", "0.5", "--theta", "35,75,115", "--workspace", str(workspace))
+    assert data["x"] == [35.0, 75.0, 115.0] and data["fixed"] == {"mu": 0.5}
+    # (theta1, theta2) = (35, 115) deg: index (0, 2) flutters (squeal)
+    assert data["flutter"][0][2] is True
+    # squeal between the two coupled modes (1719.9 and 2277.9 Hz at mu = 0); null where no flutter
+    assert 1720 < data["flutter_frequency_hz"][2] < 2278
+    assert data["flutter_frequency_hz"][0] is None
+    assert data["n_flutter"] + data["n_divergence"] + data["n_stable"] == 9
+    folder = workspace / "studies" / "map-cop"
+    assert {p.name for p in folder.iterdir()} >= {"cea_map.csv", "cea_map.png", "map.json"}
+
+
+def test_map_generic_resumes_from_chunks(capsys, workspace):
+    args = ["map", "generic", "--x", "mu:0.1:0.5:9", "--y", "k3:100e6:900e6:5", "--chunk-size", "10", "--workspace", str(workspace)]
+    first, _ = _json(capsys, *args)
+    chunks = list((workspace / "studies" / "chunks").rglob("chunk_*.npz"))
+    assert len(chunks) == 5  # 45 points in chunks of 10
+    stamps = {p: p.stat().st_mtime_ns for p in chunks}
+    second, _ = _json(capsys, *args)
+    assert second["flutter"] == first["flutter"] and second["n_flutter"] == first["n_flutter"]
+    assert {p: p.stat().st_mtime_ns for p in chunks} == stamps  # reused, not recomputed
+    # k3 = 700e6 is close to the reference 790e6 (mu_c = 0.4314): stable at mu = 0.4, flutter at 0.5
+    column = [row[first["y"].index(700e6)] for row in first["flutter"]]
+    assert column[first["x"].index(0.4)] is False and column[first["x"].index(0.5)] is True
+
+
+def test_map_generic_zeta_mu(capsys, workspace):
+    data, _ = _json(capsys, "map", "generic", "--x", "mu:0.3:0.6:4", "--y", "zeta:0.01:0.1:4", "--workspace", str(workspace))
+    flutter = np.array(data["flutter"])
+    # more damping never destabilises: each mu column is unstable only below some zeta
+    assert np.all(np.diff(flutter.astype(int), axis=1) <= 0)
+
+
+def test_design_table(capsys, workspace):
+    data, err = _json(capsys, "design", "--mu", "0.5", "--workspace", str(workspace))
+    damping = data["changes"][0]
+    assert 0.055 < damping["required"] < 0.08
+    assert data["present_frequency_gap_hz"] == pytest.approx(558.0, abs=0.1)
+    assert "what to change" in err and "damping" in err
+    assert (workspace / "studies" / "design" / "design.png").is_file()
+
+
+def test_design_from_params_file(capsys, workspace, tmp_path):
+    path = tmp_path / "soft.toml"
+    path.write_text(dump_parameters(TEOH2013.with_values(c1=10000.0, c2=10000.0)))
+    data, _ = _json(capsys, "design", "--params", str(path), "--workspace", str(workspace))
+    assert data["model"] == str(path)
+    assert data["parameters"]["c1"] == 10000.0
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["map", "generic", "--x", "mu:0.1:0.5:5"], "needs --x"),
+    (["map", "generic", "--x", "mu:0.1:0.5:5", "--y", "k9:1:2:3"], "unknown study variable"),
+    (["map", "generic", "--x", "mu:0.1:0.5:5", "--y", "k3:1e8:2e8:3", "--fix", "mu=0.3"], "both a map axis and held fixed"),
+    (["map", "cop", "--mu", "-1"], r"mu=-1.0 - is outside"),
+    (["sweep", "mu", "--preset", "nosuch"], "unknown squeal-model preset 'nosuch'"),
+    (["design", "--pressure", "0.6MPa"], "--pressure only goes with --from-workspace"),
+    (["design", "--from-workspace", "--pressure", "0.6MPa"], "no fitted condition|has no fitted condition"),
+    (["map", "cop", "--chunk-size", "0"], "--chunk-size 0"),
+])
+def test_errors_exit_2(capsys, workspace, argv, match):
+    code, _, err = _run(capsys, *argv, "--workspace", str(workspace))
+    assert code == 2
+    assert err.startswith("modaltool: error: ")
+    import re
+
+    assert re.search(match, err), err
+
+
+def test_params_file_error_names_file(capsys, workspace, tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text('preset = "teoh2013"\nk3_n_per_m = -5\n')
+    code, _, err = _run(capsys, "design", "--params", str(path), "--workspace", str(workspace))
+    assert code == 2 and "bad.toml" in err and "k3_n_per_m" in err
