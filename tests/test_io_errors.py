@@ -1,0 +1,229 @@
+"""Bad input: each gives one FileFormatError/DimensionError naming the file and where, never a pyuff traceback."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from modaltool.errors import DimensionError, FileFormatError, ParameterError
+from modaltool.frf import Condition
+from modaltool.io import describe_file, read_csv_frf, read_frf, sniff_format, write_csv_frf, write_uff58
+from modaltool.io.uff import read_datasets
+from test_io_uff import frf58, small_set, write_pyuff
+
+CSV_HEAD = "# frf_type: accelerance\nfrequency_hz,1+X/101+Z re,1+X/101+Z im\n"
+
+
+@pytest.fixture
+def uff_text(tmp_path):
+    """ASCII UFF text of a 1 x 2 set (164 units, then two 58 datasets)."""
+    return write_uff58(tmp_path / "good.uff", small_set(1, 2, geometry=False, n_freq=21)).read_text()
+
+
+class TestUFF:
+    def test_truncated_inside_the_last_dataset(self, tmp_path, uff_text):
+        path = tmp_path / "cut.uff"
+        path.write_text(uff_text[: int(len(uff_text) * 0.8)])
+        with pytest.raises(FileFormatError, match=r"cut.uff: dataset 3: the dataset starting at line \d+ has no closing '    -1' line \(file truncated\?\)"):
+            read_frf(path)
+
+    def test_missing_data_lines(self, tmp_path, uff_text):
+        lines = uff_text.splitlines(keepends=True)
+        end = max(k for k, line in enumerate(lines) if line.strip() == "-1")
+        path = tmp_path / "short.uff"
+        path.write_text("".join(lines[: end - 2] + lines[end:]))
+        with pytest.raises(FileFormatError, match=r"short.uff: dataset 3 \(58\): holds 18 values but its header announces 21"):
+            read_frf(path)
+
+    def test_truncated_binary(self, tmp_path):
+        data = write_uff58(tmp_path / "b.uff", small_set(1, 2, geometry=False), binary=True).read_bytes()
+        path = tmp_path / "cutb.uff"
+        path.write_bytes(data[: len(data) - 3000])
+        with pytest.raises(FileFormatError, match=r"cutb.uff: dataset 3: .*no closing"):
+            read_frf(path)
+
+    def test_unknown_function_type(self, tmp_path):
+        freq = np.linspace(0, 100, 11)
+        path = write_pyuff(tmp_path / "f99.uff", [frf58(np.ones(11, complex), freq), frf58(np.ones(11), freq, ref=(102, 3))])
+        text = path.read_text().splitlines(keepends=True)
+        record6 = [k for k, line in enumerate(text) if line.startswith("    4         0")][1]
+        text[record6] = "   99" + text[record6][5:]
+        path.write_text("".join(text))
+        with pytest.raises(FileFormatError, match=r"f99.uff: dataset 2 \(58\): unknown function type 99 \(UFF defines 0-27; an FRF is 4\)"):
+            read_frf(path)
+        info = describe_file(path)
+        assert info["datasets"][1]["function_name"] == "unknown (99)"
+        assert info["warnings"] == ["dataset 2 (58): unknown function type 99; read_frf refuses this file"]
+        assert info["frf"]["n_references"] == 1
+
+    def test_pyuff_parse_error_is_wrapped(self, tmp_path, uff_text):
+        lines = uff_text.splitlines(keepends=True)
+        lines[8 + 6] = "    four" + lines[8 + 6][8:]  # record 6 (function type) of the first 58
+        path = tmp_path / "bad.uff"
+        path.write_text("".join(lines))
+        with pytest.raises(FileFormatError, match=r"bad.uff: dataset 2 \(58\): pyuff cannot read it: Error when reading data-set"):
+            read_datasets(path)
+
+    def test_nan_value(self, tmp_path, uff_text):
+        lines = uff_text.splitlines(keepends=True)
+        lines[20] = f"{'nan':>20}" + lines[20][20:]
+        path = tmp_path / "nan.uff"
+        path.write_text("".join(lines))
+        with pytest.raises(FileFormatError, match=r"nan.uff: dataset 2 \(58\): FRF 1\+X/101\+Z has 1 NaN/inf values \(first at \d+ Hz\)"):
+            read_frf(path)
+
+    def test_mismatched_axes_in_one_file(self, tmp_path):
+        path = write_pyuff(tmp_path / "axes.uff", [
+            frf58(np.ones(11, complex), np.linspace(0, 100, 11)),
+            frf58(np.ones(11, complex), np.linspace(0, 110, 11), ref=(102, 3)),
+        ])
+        with pytest.raises(FileFormatError, match=r"axes.uff: dataset 2 \(58\): frequency axis 0-110 Hz \(11 lines\) differs from 0-100 Hz \(11 lines\) of dataset 1 \(58\)"):
+            read_frf(path)
+
+    def test_same_pair_twice(self, tmp_path):
+        freq = np.linspace(0, 100, 11)
+        path = write_pyuff(tmp_path / "twice.uff", [frf58(np.ones(11, complex), freq), frf58(np.ones(11, complex), freq)])
+        with pytest.raises(FileFormatError, match=r"twice.uff: FRF 1\+Z/101\+Z appears twice \(again in dataset 2 \(58\)\)"):
+            read_frf(path)
+
+    def test_not_a_uff_file(self, tmp_path):
+        path = tmp_path / "notes.uff"
+        path.write_text("Brake test notes\n 0.6 MPa, drum A\n")
+        with pytest.raises(FileFormatError, match=r"notes.uff: is neither UFF .* it starts with 'Brake test notes'"):
+            read_frf(path)
+        with pytest.raises(FileFormatError, match=r"notes.uff: not a UFF file: no dataset delimited by '    -1' lines"):
+            read_datasets(path)
+
+    def test_unnamed_dataset_type(self, tmp_path):
+        path = tmp_path / "odd.uff"
+        path.write_text("    -1\nhello\n    -1\n")
+        with pytest.raises(FileFormatError, match=r"odd.uff: dataset 1: its second line does not name a dataset type"):
+            read_frf(path)
+
+
+class TestCSV:
+    def test_missing_column_of_a_pair(self, tmp_path):
+        path = tmp_path / "m.csv"
+        path.write_text("# frf_type: accelerance\nfrequency_hz,1+X/101+Z re,1+X/101+Z im,2+X/101+Z re\n1,1,0,1\n2,1,0,1\n")
+        with pytest.raises(FileFormatError, match=r"m.csv: column '2\+X/101\+Z re': has no partner column '2\+X/101\+Z im'"):
+            read_frf(path)
+
+    def test_mixed_parts(self, tmp_path):
+        path = tmp_path / "m.csv"
+        path.write_text("# frf_type: accelerance\nfrequency_hz,1+X/101+Z re,1+X/101+Z im,1+X/101+Z mag\n1,1,0,1\n2,1,0,1\n")
+        with pytest.raises(FileFormatError, match=r"m.csv: column '1\+X/101\+Z re': mixes \['im', 'mag', 're'\]"):
+            read_frf(path)
+
+    def test_text_in_a_number_field(self, tmp_path):
+        path = tmp_path / "t.csv"
+        path.write_text(CSV_HEAD + "1,1,0\n2,1,0\n3,1,abc\n")
+        with pytest.raises(FileFormatError, match=r"t.csv: line 5, column '1\+X/101\+Z im': text 'abc' in a number field \(1 bad cells"):
+            read_frf(path)
+
+    @pytest.mark.parametrize("cell", ["nan", "NaN", ""])
+    def test_nan_or_empty_cell(self, tmp_path, cell):
+        path = tmp_path / "n.csv"
+        path.write_text(CSV_HEAD + f"1,1,0\n2,{cell},0\n")
+        with pytest.raises(FileFormatError, match=r"n.csv: line 4, column '1\+X/101\+Z re': an empty or NaN value"):
+            read_frf(path)
+
+    def test_infinite_value(self, tmp_path):
+        path = tmp_path / "i.csv"
+        path.write_text(CSV_HEAD + "1,1,0\n2,inf,0\n")
+        with pytest.raises(FileFormatError, match=r"i.csv: line 4, column '1\+X/101\+Z re': an infinite value 'inf'"):
+            read_frf(path)
+
+    def test_non_monotonic_frequency(self, tmp_path):
+        path = tmp_path / "f.csv"
+        path.write_text(CSV_HEAD + "1,1,0\n3,1,0\n2,1,0\n")
+        with pytest.raises(FileFormatError, match=r"f.csv: line 5, column 'frequency_hz': frequency 2 Hz does not increase after 3 Hz"):
+            read_frf(path)
+
+    def test_ragged_row(self, tmp_path):
+        path = tmp_path / "r.csv"
+        path.write_text(CSV_HEAD + "1,1,0\n2,1,0,7\n")
+        with pytest.raises(FileFormatError, match=r"r.csv: a row does not fit the header: .*line 4"):
+            read_frf(path)
+
+    def test_interior_blank_line(self, tmp_path):
+        path = tmp_path / "b.csv"
+        path.write_text(CSV_HEAD + "1,1,0\n\n2,1,0\n")
+        with pytest.raises(FileFormatError, match=r"b.csv: line 4, column 'frequency_hz': an empty or NaN value"):
+            read_frf(path)
+
+    def test_bad_column_name(self, tmp_path):
+        path = tmp_path / "c.csv"
+        path.write_text("# frf_type: accelerance\nfrequency_hz,H11 re,H11 im\n1,1,0\n2,1,0\n")
+        with pytest.raises(FileFormatError, match=r"c.csv: column 'H11 re': is not '<response>/<reference> re\|im\|mag\|phase_deg'"):
+            read_frf(path)
+
+    def test_bad_dof(self, tmp_path):
+        path = tmp_path / "d.csv"
+        path.write_text("# frf_type: accelerance\nfrequency_hz,1+Q/2+X re,1+Q/2+X im\n1,1,0\n2,1,0\n")
+        with pytest.raises(FileFormatError, match=r"d.csv: column '1\+Q/2\+X re': '1\+Q' is not a DOF"):
+            read_frf(path)
+
+    def test_first_column_not_frequency(self, tmp_path):
+        path = tmp_path / "h.csv"
+        path.write_text("# frf_type: accelerance\ntime_s,1+X/2+X re,1+X/2+X im\n1,1,0\n2,1,0\n")
+        with pytest.raises(FileFormatError, match=r"h.csv: line 2: the first column must be 'frequency_hz', got 'time_s'"):
+            read_csv_frf(path)
+
+    def test_too_few_rows_and_no_columns(self, tmp_path):
+        path = tmp_path / "one.csv"
+        path.write_text(CSV_HEAD + "1,1,0\n")
+        with pytest.raises(FileFormatError, match=r"one.csv: has 1 data rows; an FRF needs at least 2 frequency lines"):
+            read_frf(path)
+        path.write_text("# frf_type: accelerance\nfrequency_hz\n1\n2\n")
+        with pytest.raises(FileFormatError, match=r"one.csv: line 2: has a frequency column but no FRF columns"):
+            read_frf(path)
+
+    def test_comments_only(self, tmp_path):
+        path = tmp_path / "c.csv"
+        path.write_text("# frf_type: accelerance\n# label: x\n")
+        with pytest.raises(FileFormatError, match=r"c.csv: has comment lines only"):
+            read_frf(path)
+
+    def test_not_utf8(self, tmp_path):
+        path = tmp_path / "l.csv"
+        path.write_bytes(CSV_HEAD.encode() + b"1,1,0\n2,1,0\xff\n")
+        with pytest.raises(FileFormatError, match=r"l.csv: is not UTF-8 text"):
+            read_frf(path)
+
+
+class TestAnyFile:
+    @pytest.mark.parametrize("name", ["empty.uff", "empty.csv", "blank.txt"])
+    def test_empty_file(self, tmp_path, name):
+        path = tmp_path / name
+        path.write_text("" if name.startswith("empty") else "  \n\n")
+        with pytest.raises(FileFormatError, match=rf"{name}: is empty"):
+            read_frf(path)
+        with pytest.raises(FileFormatError, match=rf"{name}: is empty"):
+            describe_file(path)
+
+    def test_missing_file_and_folder(self, tmp_path):
+        with pytest.raises(FileFormatError, match=r"nothere.uff: no such file"):
+            read_frf(tmp_path / "nothere.uff")
+        with pytest.raises(FileFormatError, match=r": is a folder, not a file"):
+            sniff_format(tmp_path)
+        with pytest.raises(ParameterError, match=r"read_frf: no file given"):
+            read_frf([])
+
+    def test_mismatched_axes_across_files(self, tmp_path):
+        a = write_uff58(tmp_path / "a.uff", small_set(1, 1, geometry=False, n_freq=401))  # reference 101+Z
+        b = write_csv_frf(tmp_path / "b.csv", small_set(1, 2, geometry=False, n_freq=201).select(references=["102-X"]))
+        with pytest.raises(DimensionError, match=r"b.csv: frequency axis 0-2000 Hz \(201 lines\) differs from .*a.uff \(0-2000 Hz, 401 lines\)"):
+            read_frf([a, b])
+
+    def test_files_at_different_pressures(self, tmp_path):
+        a = write_uff58(tmp_path / "a.uff", small_set(1, 2, geometry=False).select(references=["101+Z"]))
+        b = write_uff58(tmp_path / "b.uff", small_set(1, 2, condition=Condition(4e5), geometry=False).select(references=["102-X"]))
+        with pytest.raises(DimensionError, match=r"b.uff: condition 0.4MPa differs from 0.6MPa"):
+            read_frf([a, b])
+
+    def test_sniffing_ignores_the_extension(self, tmp_path):
+        want = small_set(geometry=False)
+        uff_named_csv = write_uff58(tmp_path / "really_uff.csv", want)
+        csv_named_uff = write_csv_frf(tmp_path / "really_csv.uff", want)
+        assert (sniff_format(uff_named_csv), sniff_format(csv_named_uff)) == ("uff", "csv")
+        np.testing.assert_array_equal(read_frf(csv_named_uff).frf, want.frf)
