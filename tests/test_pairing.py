@@ -364,3 +364,28 @@ class TestPairConditions:
             pair_conditions(elsewhere, free)
         with pytest.raises(ParameterError, match="min_mac=1.2"):
             pair_conditions(free, free, min_mac=1.2)
+
+
+class TestIdentifiedShapes:
+    def test_pair_from_lsfd_shapes_of_noisy_campaign_frfs(self):
+        # End to end below the CLI: the campaign's 0.6 MPa FRFs with 5 % noise, shapes fitted by
+        # LSFD at the true poles, then the pair. The brief allows 2 pp on the AutoMAC; LSFD on
+        # 2 references x 36 points x 2101 lines averages the noise down to < 0.1 pp, so 0.5 pp
+        # still leaves a margin while catching a real bias.
+        from modaltool.campaign import build, campaign_modes
+        from modaltool.ident.lsfd import lsfd, mode_shapes
+        from modaltool.modes import poles_from_modal
+
+        frf, _ = build("0.6MPa", n_references=2, noise=0.05, seed=1)
+        truth = campaign_modes("0.6MPa")
+        keep = truth.natural_frequencies_hz > 1000
+        poles = poles_from_modal(truth.natural_frequencies_hz[keep], truth.damping_ratios[keep])
+        fit = lsfd(frf, poles, band_hz=(1000.0, 5200.0))
+        # roving hammer: the impact points are the references, so shapes run along axis 1
+        shapes = mode_shapes(np.swapaxes(fit.residues, 0, 1)).shapes
+        model = ModalModel(truth.natural_frequencies_hz[keep], truth.damping_ratios[keep], shapes, frf.reference_dofs)
+        pair = select_coupling_pair(model)
+        np.testing.assert_allclose(100 * pair.auto_mac, TABLE1_PERCENT, atol=0.5)
+        assert pair.frequencies_hz == (1904.0, 2414.0)
+        assert pair.runner_up[0].frequencies_hz == (2414.0, 2909.0)
+        assert pair.warnings == ()

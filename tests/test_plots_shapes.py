@@ -12,7 +12,7 @@ from modaltool.modes import ModalModel
 from modaltool.pairing import ring_layout
 from modaltool.plots import save_figure
 from modaltool.plots.mac import plot_mac, plot_mac_bars
-from modaltool.plots.shapes import DEFORMATION_SCALE, plot_mode_shapes, plot_ring_shapes, plot_wireframe_shapes, real_shapes
+from modaltool.plots.shapes import DEFORMATION_SCALE, plot_mode_shapes, plot_ring_shapes, plot_wireframe_shapes
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 THETA = 2 * np.pi * np.arange(36) / 36
@@ -40,25 +40,6 @@ def assert_valid_png(path, min_pixels=100):
     image = imread(path)
     assert image.shape[0] >= min_pixels and image.shape[1] >= min_pixels
     assert image[..., :3].std() > 0.01  # not a blank canvas
-
-
-class TestRealShapes:
-    def test_undoes_a_complex_rotation(self):
-        phi = np.array([0.2, -1.0, 0.5, 0.3])
-        np.testing.assert_allclose(real_shapes(phi * np.exp(0.7j))[:, 0], -phi, atol=1e-12)  # largest made positive
-
-    def test_keeps_the_most_real_part(self):
-        rng = np.random.default_rng(3)
-        phi = rng.normal(size=8) + 0.2j * rng.normal(size=8)
-        best = np.linalg.norm(real_shapes(phi))
-        for a in np.linspace(0, np.pi, 181):
-            assert np.linalg.norm((phi * np.exp(1j * a)).real) <= best + 1e-12
-
-    def test_input_not_modified(self):
-        phi = np.exp(0.3j) * np.cos(2 * THETA)
-        before = phi.copy()
-        real_shapes(phi)
-        np.testing.assert_array_equal(phi, before)
 
 
 class TestRingShapes:
@@ -93,7 +74,7 @@ class TestRingShapes:
         angle = np.arctan2(points.get_ydata(), points.get_xdata())
         r = np.hypot(points.get_xdata(), points.get_ydata())
         u = (r - 1) / DEFORMATION_SCALE
-        # a shape's sign is arbitrary (real_shapes makes the first largest value positive)
+        # a shape's sign is arbitrary (the first largest value is made positive)
         np.testing.assert_allclose(u * np.sign(u[0] * np.cos(2 * angle[0])), np.cos(2 * angle), atol=1e-9)
         assert "order 2" in fig.axes[0].get_title()
 

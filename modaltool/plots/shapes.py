@@ -1,7 +1,8 @@
 """Mode-shape pictures: deformed rings for drum geometry, 3-D wireframes for anything else.
 
 Shapes are drawn as the real part after rotating each complex shape to make its real part as
-large as possible (:func:`real_shapes`), so a lightly complex shape keeps its nodal pattern.
+large as possible (:func:`modaltool.ident.lsfd.real_normal_shapes`: unit norm, largest value
+positive), so a lightly complex shape keeps its nodal pattern.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from matplotlib.figure import Figure
 
 from ..errors import DimensionError
 from ..frf import Geometry
+from ..ident.lsfd import real_normal_shapes
 from ..modes import ModalModel
 from ..pairing import RingLayout, circumferential_orders, ring_layout
 from . import new_figure
@@ -23,29 +25,6 @@ DEFORMATION_SCALE = 0.3
 #: Points of the drawn ring outline (between the measured points the radial value is interpolated linearly).
 RING_POINTS = 721
 MAX_COLUMNS = 4
-
-
-def real_shapes(shapes: np.ndarray) -> np.ndarray:
-    """Real shapes from complex ones: rotate each to maximise its real part, then take it.
-
-    ``sum |Re(exp(i a) phi)|^2 = (|phi|^2 + Re(exp(2 i a) sum phi^2)) / 2`` is largest at
-    ``a = -arg(sum phi^2) / 2``; the sign is then fixed so the largest component is positive.
-
-    Parameters
-    ----------
-    shapes : ndarray of complex, shape (n_dofs, n_modes)
-
-    Returns
-    -------
-    ndarray of float, shape (n_dofs, n_modes)
-    """
-    phi = np.asarray(shapes, dtype=complex)
-    if phi.ndim == 1:
-        phi = phi[:, None]
-    angle = -0.5 * np.angle(np.sum(phi**2, axis=0))
-    real = (phi * np.exp(1j * angle)[None, :]).real
-    peak = real[np.argmax(np.abs(real), axis=0), np.arange(real.shape[1])]
-    return real * np.where(peak < 0, -1.0, 1.0)[None, :]
 
 
 def _mode_indices(model: ModalModel, modes: Sequence[int] | None) -> list[int]:
@@ -90,7 +69,7 @@ def plot_ring_shapes(model: ModalModel, layout: RingLayout | None = None, modes:
     if layout is None:
         raise DimensionError(f"the {len(model.dofs)} DOFs of the model do not form a ring (one DOF per node, at least 3)")
     chosen = _mode_indices(model, modes)
-    radial = real_shapes(model.mode_shapes[layout.rows][:, chosen])
+    radial = real_normal_shapes(model.mode_shapes[layout.rows][:, chosen]).real
     radial = radial / np.max(np.abs(radial), axis=0)
     orders, _ = circumferential_orders(model.mode_shapes[layout.rows][:, chosen], layout.angles_rad)
     theta = np.linspace(0.0, 2 * np.pi, RING_POINTS)
@@ -155,7 +134,7 @@ def plot_wireframe_shapes(model: ModalModel, geometry: Geometry, modes: Sequence
     if not measured & set(int(n) for n in geometry.nodes):
         raise DimensionError("the geometry has none of the model's measured nodes, so no shape can be drawn on it")
     xyz = geometry.coordinates
-    disp = _displacements(model, geometry.nodes, real_shapes(model.mode_shapes[:, chosen]))
+    disp = _displacements(model, geometry.nodes, real_normal_shapes(model.mode_shapes[:, chosen]).real)
     size = float(np.max(np.ptp(xyz, axis=0))) or 1.0
     segments = _trace_segments(geometry)
     fig, axes = _grid(len(chosen), 3.2, projection="3d")
