@@ -73,9 +73,8 @@ def test_bad_file_exits_2_with_one_line(tmp_path, capsys, content, message):
     assert main(["info", str(good), str(path), "--json"]) == 2
     captured = capsys.readouterr()
     assert captured.out == ""
-    assert captured.err == f"modaltool: error: {path}: {message}\n" or (
-        captured.err.startswith(f"modaltool: error: {path}: ") and message in captured.err and captured.err.count("\n") == 1
-    )
+    assert captured.err.startswith(f"modaltool: error: {path}: ") and captured.err.count("\n") == 1
+    assert message in captured.err
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
 
 
