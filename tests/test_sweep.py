@@ -174,3 +174,47 @@ class TestGenericMap:
             study_map(TEOH2013, "mu", [0.3], "k3", [790e6], method="fem")
         with pytest.raises(ParameterError, match="k5"):
             study_map(TEOH2013, "mu", [0.3], "k5", [790e6])
+
+
+class TestCriticalSpeedSearch:
+    """The section search on a verdict with a known switch speed (the integrator replaced)."""
+
+    @staticmethod
+    def _fake(calls):
+        def verdict(params, points, options):
+            calls.append(points["belt_speed"].size)
+            return {"grows": points["belt_speed"] < 0.01 * (1 + 10 * points["mu"])}
+
+        return verdict
+
+    def test_brackets_the_switch(self, monkeypatch):
+        import modaltool.squeal.sweep as sweep
+
+        calls = []
+        monkeypatch.setattr(sweep, "transient_fields", self._fake(calls))
+        r = sweep.critical_speed(TEOH2013, "mu", [0.0, 0.2, 0.5, 5.0], rtol=0.01)
+        truth = 0.01 * (1 + 10 * np.array([0.0, 0.2, 0.5]))
+        assert np.all(r.lower_m_per_s[:3] < truth) and np.all(truth <= r.upper_m_per_s[:3])
+        assert np.all(r.upper_m_per_s[:3] / r.lower_m_per_s[:3] <= 1.01)
+        np.testing.assert_array_equal(r.grows_everywhere, [False, False, False, True])
+        assert r.lower_m_per_s[3] == r.upper_m_per_s[3] == 0.4
+        # one batched call per step: 10 grid speeds x 4 values, then 8 inner speeds per open bracket
+        assert calls == [40, 24, 24]
+
+    def test_never_grows(self, monkeypatch):
+        import modaltool.squeal.sweep as sweep
+
+        monkeypatch.setattr(sweep, "transient_fields", lambda p, pts, o: {"grows": np.zeros(pts["mu"].size, bool)})
+        r = sweep.critical_speed(TEOH2013, "mu", [0.1, 0.2])
+        assert r.grows_nowhere.all() and np.all(r.critical_m_per_s == 0.001)
+
+    @pytest.mark.parametrize("kwargs, match", [
+        ({"speed_range": (0.4, 0.001)}, "0 < low < high"),
+        ({"rtol": 0.0}, r"rtol=0.0 must be in \(0, 1\)"),
+        ({"points_per_step": 0}, "points_per_step=0"),
+    ])
+    def test_bad_arguments(self, kwargs, match):
+        from modaltool.squeal.sweep import critical_speed
+
+        with pytest.raises(ParameterError, match=match):
+            critical_speed(TEOH2013, "mu", [0.1], **kwargs)

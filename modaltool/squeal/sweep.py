@@ -371,34 +371,52 @@ class CriticalSpeed:
         return np.sqrt(self.lower_m_per_s * self.upper_m_per_s)
 
 
-def critical_speed(params: SquealParameters, variable: str, values, speed_range=(0.001, 0.4), rtol: float = 0.02,
-                   fixed: Mapping[str, float] | None = None, options: Mapping | None = None) -> CriticalSpeed:
-    """Critical belt speed by bisection (in log speed) on the transient verdict, batched over ``values``.
+def critical_speed(params: SquealParameters, variable: str, values, speed_range=(0.001, 0.4), rtol: float = 0.05,
+                   fixed: Mapping[str, float] | None = None, options: Mapping | None = None,
+                   points_per_step: int = 8) -> CriticalSpeed:
+    """Critical belt speed by section search (in log speed) on the transient verdict, batched over ``values``.
 
-    Every bisection step integrates all values at once (one batched transient at the midpoints).
-    The verdict is assumed to switch once over ``speed_range`` (grows below, decays above); the
-    bracket ratio ends below ``1 + rtol``.
+    The verdict "grows into a limit cycle" is taken on a geometric grid of ``points_per_step + 2``
+    speeds over ``speed_range``; the bracket is the first switch from growing to not growing,
+    counted from the low end. Each further step puts ``points_per_step`` speeds inside every
+    bracket still wider than ``1 + rtol``. Every step is one batched transient over all values
+    and speeds: the batched integrator costs about the same for 10 or 100 points, so sectioning
+    by ``points_per_step + 1`` per step needs 3 steps where bisection needs 7.
     """
     low, high = (float(v) for v in speed_range)
     if not 0 < low < high:
         raise ParameterError(f"speed range ({low!r}, {high!r}) m/s must satisfy 0 < low < high")
     if not 0 < rtol < 1:
         raise ParameterError(f"rtol={rtol!r} must be in (0, 1)")
+    if points_per_step < 1:
+        raise ParameterError(f"points_per_step={points_per_step!r} must be at least 1")
     values = np.array(values, dtype=float).ravel()
     fixed = {k: float(v) for k, v in (fixed or {}).items()}
     opts = {**(options or {}), "fixed": fixed}
 
-    def grows(at: np.ndarray, speed: np.ndarray) -> np.ndarray:
-        return transient_fields(params, {variable: at, "belt_speed": speed}, opts)["grows"]
+    def verdicts(at: np.ndarray, speeds: np.ndarray) -> np.ndarray:
+        """bool (n, k): the run at ``at[i]`` and ``speeds[i, j]`` grows into a limit cycle."""
+        k = speeds.shape[1]
+        grows = transient_fields(params, {variable: np.repeat(at, k), "belt_speed": speeds.ravel()}, opts)["grows"]
+        return grows.reshape(at.size, k)
 
-    n = values.size
-    ends = grows(np.tile(values, 2), np.repeat([low, high], n))
-    at_low, at_high = ends[:n], ends[n:]
-    everywhere = at_low & at_high
-    lo, hi = np.where(everywhere, high, low), np.where(at_low, high, low)
-    active = at_low & ~at_high
-    while (todo := np.flatnonzero(active & (hi / lo > 1 + rtol))).size:
-        mid = np.sqrt(lo[todo] * hi[todo])
-        g = grows(values[todo], mid)
-        lo[todo], hi[todo] = np.where(g, mid, lo[todo]), np.where(g, hi[todo], mid)
-    return CriticalSpeed(variable, values, lo, hi, everywhere, ~at_low, (low, high), fixed)
+    def bracket(speeds: np.ndarray, grows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """First switch from growing to not growing along each row (grows[:, 0] True, some False)."""
+        j = np.argmax(~grows, axis=1)
+        rows = np.arange(speeds.shape[0])
+        return speeds[rows, j - 1], speeds[rows, j]
+
+    grid = np.tile(np.geomspace(low, high, points_per_step + 2), (values.size, 1))
+    grows = verdicts(values, grid)
+    everywhere, nowhere = grows.all(axis=1), ~grows[:, 0]
+    lo, hi = np.full(values.size, low), np.full(values.size, low)
+    lo[everywhere] = hi[everywhere] = high
+    active = ~everywhere & ~nowhere
+    lo[active], hi[active] = bracket(grid[active], grows[active])
+    while (todo := np.flatnonzero(hi / lo > 1 + rtol)).size:
+        # the bracket ends are known (grows at lo, not at hi): integrate only the inner speeds
+        full = np.geomspace(lo[todo], hi[todo], points_per_step + 2, axis=1)
+        inner = verdicts(values[todo], full[:, 1:-1])
+        known = np.column_stack([np.ones(todo.size, bool), inner, np.zeros(todo.size, bool)])
+        lo[todo], hi[todo] = bracket(full, known)
+    return CriticalSpeed(variable, values, lo, hi, everywhere, nowhere, (low, high), fixed)
