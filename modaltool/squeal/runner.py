@@ -27,7 +27,7 @@ from typing import Callable, Mapping
 import numpy as np
 
 from ..errors import DimensionError, ModaltoolError, ParameterError, WorkspaceError
-from ..workspace import atomic_write, write_json
+from ..workspace import atomic_write
 from .model import SquealParameters
 
 PointFunction = Callable[[SquealParameters, dict, dict], dict]
@@ -201,11 +201,6 @@ def run_chunked(
         for i in range(len(chunks)):
             if _chunk_path(folder, i).is_file():
                 results[i] = _load_chunk(_chunk_path(folder, i))
-        if not (folder / "study.json").is_file():
-            write_json(folder / "study.json", {
-                "function": _function_name(func), "params": params.to_dict(), "options": options,
-                "n_points": n, "chunk_size": chunk_size, "n_chunks": len(chunks), "variables": sorted(pts),
-            })
     reused = tuple(sorted(results))
     todo = [i for i in range(len(chunks)) if i not in results]
     computed: list[int] = []
