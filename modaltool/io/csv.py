@@ -213,6 +213,8 @@ def read_csv_frf(
     pressure_pa, label : override the file's ``pressure``/``label`` lines (a contradicting pressure is an error)
     frf_type : used when the file states neither ``frf_type`` nor ``unit``
 
+    Notes
+    -----
     Values are read exactly as written (the writer uses round-trip float text).
     """
     records, stated = csv_records(path, frf_type)
@@ -228,6 +230,8 @@ def write_csv_frf(path: str | os.PathLike, frfset: FRFSet, polar: bool = False) 
     frfset : FRFSet in SI; written in SI with its ``frf_type`` and unit
     polar : write ``mag``/``phase_deg`` columns instead of ``re``/``im``
 
+    Notes
+    -----
     Values are written as the shortest text that reads back to the same double (exact round
     trip for ``re``/``im``; ``mag``/``phase_deg`` to about 1e-15 relative).
     """
