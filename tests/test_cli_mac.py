@@ -11,7 +11,8 @@ from test_pairing import TABLE1_HZ, TABLE1_PERCENT, contact_model, free_model
 
 from modaltool import campaign
 from modaltool.cli import main
-from modaltool.frf import Condition
+from modaltool.frf import Condition, Geometry
+from modaltool.io import write_uff55
 from modaltool.mac import mac
 from modaltool.modes import ModalModel
 from modaltool.pairing import pair_conditions
@@ -118,6 +119,34 @@ class TestOptions:
     def test_min_freq_includes_201hz(self, ws, capsys):
         code, out, _ = run(capsys, "--pressure", "0.6MPa", "--min-freq", "100", "--json", "--workspace", str(ws))
         assert code == 0 and json.loads(out)["pair"]["mode_frequencies_hz"] == [201.0, 1315.0]
+
+
+class TestGeometry:
+    def test_ring_geometry_from_uff(self, ws, capsys, tmp_path):
+        path = write_uff55(tmp_path / "drum.uff", contact_model(), campaign.geometry())
+        code, out, err = run(capsys, "--pressure", "0.6MPa", "--geometry", str(path), "--json", "--workspace", str(ws))
+        assert code == 0, err
+        result = json.loads(out)
+        assert result["mode_shapes_view"] == "ring"
+        assert result["pair"]["mode_frequencies_hz"] == [1904.0, 2414.0]
+        # Table 1 test shapes are mixtures of orders 2..5 harmonics: each mode's dominant one
+        assert all(2 <= k <= 5 for k in result["diametral_orders"])
+
+    def test_other_geometry_draws_a_wireframe(self, ws, capsys, tmp_path):
+        grid = np.array([(x, y, 0.0) for y in range(6) for x in range(6)]) * 0.05  # a 6 x 6 plate
+        path = write_uff55(tmp_path / "plate.uff", contact_model(), Geometry(np.arange(1, 37), grid))
+        code, out, err = run(capsys, "--pressure", "0.6MPa", "--geometry", str(path), "--json", "--workspace", str(ws))
+        assert code == 0, err
+        result = json.loads(out)
+        assert result["mode_shapes_view"] == "wireframe" and result["diametral_orders"] is None
+        assert (folder(ws) / "mode_shapes.png").read_bytes()[:8] == PNG_SIGNATURE
+
+    def test_geometry_errors(self, ws, capsys, tmp_path):
+        path = write_uff55(tmp_path / "modes_only.uff", contact_model())
+        code, _, err = run(capsys, "--pressure", "0.6MPa", "--geometry", str(path), "--workspace", str(ws))
+        assert code == 2 and "modes_only.uff: holds no node coordinates" in err
+        code, _, err = run(capsys, "--pressure", "0.6MPa", "--geometry", str(tmp_path / "none.uff"), "--workspace", str(ws))
+        assert code == 2 and "none.uff" in err
 
 
 class TestAgainst:

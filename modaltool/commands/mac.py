@@ -7,9 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError, WorkspaceError
+from ..errors import FileFormatError, ParameterError, WorkspaceError
+from ..frf import Geometry
 from ..modes import ModalModel
-from ..pairing import CrossPairing, pair_conditions, parse_dof_selection, select_coupling_pair
+from ..pairing import CrossPairing, pair_conditions, parse_dof_selection, ring_layout, select_coupling_pair
 from ..units import same_pressure
 from ..workspace import Workspace, atomic_write
 from .common import floats_arg, pressure_arg
@@ -25,7 +26,7 @@ DESCRIPTION = (
     "pair record (pair.json, read by predict-squeal) in the condition's folder; --bars adds\n"
     "mac_bars.png. With --against, the cross-MAC between the two conditions (crossmac.csv,\n"
     "crossmac.png, crossmac.json) says which modes descend from which.\n\n"
-    "Without geometry the DOFs are taken as equally spaced around the drum rim in model order."
+    "Without --geometry the DOFs are taken as equally spaced around the drum rim in model order."
 )
 
 
@@ -38,6 +39,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dofs", default=None, metavar="LIST", help="compute the MAC on these DOFs only: DOFs (1+X,2+X), nodes (7) or node ranges (5-14)")
     parser.add_argument("--min-mac", type=float, default=50.0, metavar="PERCENT", help="cross-MAC needed to pair modes across conditions, percent (default 50)")
     parser.add_argument("--bars", action="store_true", help="also draw the AutoMAC as a 3-D bar chart (mac_bars.png)")
+    parser.add_argument("--geometry", default=None, metavar="FILE", help="UFF file with node coordinates in m (15/2411, trace lines 82) for the ring check and the shape pictures; default: DOFs equally spaced round the rim")
+
+
+def _read_geometry(path: str) -> Geometry:
+    from ..io import read_geometry
+
+    geometry = read_geometry(path)
+    if geometry is None:
+        raise FileFormatError(path, "holds no node coordinates (UFF dataset 15 or 2411) to draw or place the DOFs")
+    return geometry
 
 
 def _load_with_shapes(workspace: Workspace, pressure_pa: float | None) -> ModalModel:
@@ -126,7 +137,8 @@ def run(args: argparse.Namespace, console) -> dict:
     model = _load_with_shapes(workspace, args.pressure)
     console.pressure(model.condition.pressure_pa)
     dofs = parse_dof_selection(args.dofs, model.dofs) if args.dofs else None
-    pair = select_coupling_pair(model, min_frequency_hz=args.min_freq, max_gap_hz=args.max_gap, pair=args.pair, dofs=dofs)
+    geometry = _read_geometry(args.geometry) if args.geometry else None
+    pair = select_coupling_pair(model, min_frequency_hz=args.min_freq, max_gap_hz=args.max_gap, pair=args.pair, dofs=dofs, geometry=geometry)
     candidates = list(pair.candidate_indices)
     freq = model.natural_frequencies_hz[candidates]
     key = model.condition.key
@@ -152,7 +164,7 @@ def run(args: argparse.Namespace, console) -> dict:
     files["mac_png"] = [str(p) for p in save_figure(plot_mac(pair.auto_mac, freq, title=f"AutoMAC {key}"), folder / "mac.png", svg=args.svg)]
     if args.bars:
         files["mac_bars_png"] = [str(p) for p in save_figure(plot_mac_bars(pair.auto_mac, freq, title=f"AutoMAC {key}"), folder / "mac_bars.png", svg=args.svg)]
-    files["mode_shapes_png"] = [str(p) for p in save_figure(plot_mode_shapes(model), folder / "mode_shapes.png", svg=args.svg)]
+    files["mode_shapes_png"] = [str(p) for p in save_figure(plot_mode_shapes(model, geometry), folder / "mode_shapes.png", svg=args.svg)]
     files["pair_json"] = str(workspace.save_record(model.condition, "pair", record))
 
     result = {
@@ -165,6 +177,7 @@ def run(args: argparse.Namespace, console) -> dict:
         "dofs": [str(d) for d in pair.dofs],
         "mac_percent": (100 * pair.auto_mac).tolist(),
         "diametral_orders": None if pair.orders is None else pair.orders.tolist(),
+        "mode_shapes_view": "ring" if ring_layout(model.dofs, geometry) is not None else "wireframe",
         "pair": record,
         "warnings": list(pair.warnings),
         "files": files,
