@@ -29,6 +29,8 @@ from .modes import ModalModel
 from .units import format_pressure, same_pressure
 
 DEFAULT_WORKSPACE = "modaltool-workspace"
+_UMASK = os.umask(0)
+os.umask(_UMASK)
 MODAL_MODEL_FILE = "modal_model.json"
 
 
@@ -46,6 +48,8 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        # mkstemp makes 0600 files; results are ordinary files, so honour the umask instead.
+        os.chmod(tmp_path, 0o666 & ~_UMASK)
         os.replace(tmp_path, path)
     finally:
         if tmp_path.exists():
