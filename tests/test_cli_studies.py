@@ -109,3 +109,38 @@ def test_params_file_error_names_file(capsys, workspace, tmp_path):
     path.write_text('preset = "teoh2013"\nk3_n_per_m = -5\n')
     code, _, err = _run(capsys, "design", "--params", str(path), "--workspace", str(workspace))
     assert code == 2 and "bad.toml" in err and "k3_n_per_m" in err
+
+
+def _workspace_with_fit(workspace, params, where):
+    from modaltool.frf import DOF, Condition
+    from modaltool.modes import ModalModel
+    from modaltool.workspace import Workspace
+
+    ws = Workspace(workspace)
+    model = ModalModel(
+        natural_frequencies_hz=np.array([1904.0, 2414.0]), damping_ratios=np.array([0.0608, 0.0474]),
+        mode_shapes=np.array([[1.0, 0.3], [0.2, 1.0]]), dofs=(DOF(1, 1), DOF(2, 1)),
+        condition=Condition(0.6e6),
+    )
+    ws.save_modal_model(model)
+    folder = ws.path("squeal", "0.6MPa") if where == "squeal" else ws.condition_dir(0.6e6)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "fitted.toml").write_text(dump_parameters(params))
+    return folder
+
+
+@pytest.mark.parametrize("where", ["squeal", "condition"])
+def test_from_workspace_uses_fitted_parameters(capsys, workspace, where):
+    fitted = TEOH2013.with_values(k1=80e6, k2=40e6, c1=5000.0, c2=4000.0)
+    folder = _workspace_with_fit(workspace, fitted, where)
+    data, err = _json(capsys, "design", "--from-workspace", "--pressure", "600kPa", "--workspace", str(workspace))
+    assert data["model"] == str(folder / "fitted.toml")
+    assert data["parameters"] == fitted.to_dict()
+    assert "0.6MPa" in err  # the pressure as understood
+
+
+def test_from_workspace_without_fit_names_the_command(capsys, workspace):
+    _workspace_with_fit(workspace, TEOH2013, "squeal")
+    (workspace / "squeal" / "0.6MPa" / "fitted.toml").unlink()
+    code, _, err = _run(capsys, "sweep", "mu", "--from-workspace", "--workspace", str(workspace))
+    assert code == 2 and "modaltool predict-squeal --pressure 0.6MPa" in err
