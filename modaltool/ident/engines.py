@@ -1,0 +1,424 @@
+"""The single modal-fit entry point :func:`fit_modes` and its two engines.
+
+Engines
+-------
+``"plscf"`` (default)
+    The project's polyreference LSCF (:func:`modaltool.ident.plscf.plscf`) for the poles of every
+    order up to ``max_order``, the stabilization diagram, pole selection (automatic, near given
+    frequencies or at one order), then :func:`modaltool.ident.lsfd.lsfd` for the residues of
+    every FRF at once.
+``"sdypy-ema"``
+    sdypy-EMA's scalar LSCF, stabilization and ``select_closest_poles``, then its LSFD
+    (``get_constants``), through the same :class:`FitResult`, so a user can cross-check with a
+    known library. sdypy-EMA is single reference: its poles come from the one reference column
+    with the most energy in the band; its LSFD is then run on every reference column with those
+    poles. Its selection needs target frequencies: ``freqs_hz`` when given, otherwise the
+    frequencies of the pLSCF automatic selection (so the two engines pick the same modes and
+    differ only in the estimates). sdypy's picks are checked: a NaN/zero pole, one pole given
+    to two targets, or a pole more than 2 % away from its target raise
+    :class:`~modaltool.errors.IdentificationError` instead of being passed on. Its LSCF runs
+    under a one-thread BLAS limit (threadpoolctl): on a shared 2-core machine it is 10-15x
+    faster than with two BLAS threads.
+
+Orientation
+-----------
+Polyreference estimators want the few fixed DOFs as references. A roving-hammer test (fixed
+accelerometers = responses, impact points = references) is therefore transposed (Maxwell
+reciprocity) before fitting: ``orientation="auto"`` transposes when the FRF set has fewer
+responses than references, ``"as-is"`` and ``"transposed"`` force it. The mode shapes of the
+:class:`~modaltool.modes.ModalModel` are on the long side (the impact points), its
+``reference_dofs`` are the short side (the fixed sensors); the synthesized FRFs come back in
+the orientation of the input.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import IdentificationError, ParameterError
+from ..frf import FRFSet
+from ..modes import ModalModel, modal_from_poles
+from .lsfd import LSFDResult, evaluate, lsfd, mode_shapes
+from .plscf import plscf
+from .quality import FitQuality, fit_quality, mode_band_correlation, mpc, mpd_deg
+from .selection import SelectedPoles, select_at_order, select_automatic, select_near
+from .stabilization import StabilityCriteria, StabilizationDiagram, stabilization_diagram
+
+ENGINES = ("plscf", "sdypy-ema")
+ORIENTATIONS = ("auto", "as-is", "transposed")
+#: sdypy's pick is refused when further than this (relative) from its target frequency.
+SDYPY_TARGET_TOLERANCE = 0.02
+
+
+@dataclass(frozen=True)
+class FitOptions:
+    """What :func:`fit_modes` does.
+
+    Attributes
+    ----------
+    band_hz : (low, high), optional
+        Analysis band, Hz; default all lines of the data.
+    max_order : int
+        Highest pLSCF polynomial order (order ``n`` has ``n n_references`` poles). Default 50:
+        on the 0.6 MPa drum campaign (1000-5200 Hz, two references) with 1-2 % noise, order 40
+        leaves the 5016 Hz mode (only 1.3 half-power bandwidths below the band top) stable on
+        too few orders for the automatic selection; from 50 on all six modes are found on every
+        seed tried, with damping within 0.7 %. Higher orders cost more and add only
+        computational poles.
+    engine : {'plscf', 'sdypy-ema'}
+    freqs_hz : tuple of float, optional
+        Target frequencies, Hz: pick the stable pole nearest each instead of the automatic choice.
+    order : int, optional
+        Take every stable physical pole of this one order instead (plscf engine only).
+    criteria : StabilityCriteria
+        Stabilization thresholds of the diagram.
+    residuals : bool
+        Fit the LSFD lower and upper residual terms.
+    real_modes : bool
+        Real-normal-mode approximation of the shapes.
+    min_mpc : float, optional
+        Drop selected modes whose MPC is below this (0..1); they are listed in
+        ``FitResult.rejected``.
+    orientation : {'auto', 'as-is', 'transposed'}
+        See the module docstring.
+    """
+
+    band_hz: tuple[float, float] | None = None
+    max_order: int = 50
+    engine: str = "plscf"
+    freqs_hz: tuple[float, ...] | None = None
+    order: int | None = None
+    criteria: StabilityCriteria = field(default_factory=StabilityCriteria)
+    residuals: bool = True
+    real_modes: bool = False
+    min_mpc: float | None = None
+    orientation: str = "auto"
+
+    def __post_init__(self) -> None:
+        if self.engine not in ENGINES:
+            raise ParameterError(f"engine {self.engine!r} unknown: use one of {', '.join(ENGINES)}")
+        if self.orientation not in ORIENTATIONS:
+            raise ParameterError(f"orientation {self.orientation!r} unknown: use one of {', '.join(ORIENTATIONS)}")
+        if int(self.max_order) != self.max_order or self.max_order < 2:
+            raise ParameterError(f"max_order {self.max_order!r} must be an integer >= 2")
+        if self.order is not None and not 1 <= self.order <= self.max_order:
+            raise ParameterError(f"order {self.order} must be within 1..max_order={self.max_order}")
+        if self.order is not None and self.freqs_hz is not None:
+            raise ParameterError("give either order or freqs_hz, not both")
+        if self.order is not None and self.engine != "plscf":
+            raise ParameterError(f"order is a plscf option; engine {self.engine!r} selects by frequency")
+        if self.band_hz is not None and not 0 <= self.band_hz[0] < self.band_hz[1]:
+            raise ParameterError(f"band {self.band_hz} Hz must be (low, high) with 0 <= low < high")
+        if self.freqs_hz is not None:
+            f = np.asarray(self.freqs_hz, float)
+            if f.size == 0 or np.any(f <= 0) or not np.all(np.isfinite(f)):
+                raise ParameterError(f"target frequencies {list(self.freqs_hz)} Hz must be positive numbers")
+        if self.min_mpc is not None and not 0 <= self.min_mpc <= 1:
+            raise ParameterError(f"min_mpc {self.min_mpc} must be within 0..1")
+
+    def to_dict(self) -> dict:
+        """JSON-ready record of the options (for fit.json)."""
+        return {
+            "band_hz": None if self.band_hz is None else list(self.band_hz),
+            "max_order": self.max_order,
+            "engine": self.engine,
+            "freqs_hz": None if self.freqs_hz is None else list(self.freqs_hz),
+            "order": self.order,
+            "criteria": {k: v for k, v in vars(self.criteria).items() if isinstance(v, (int, float, bool, str))},
+            "residuals": self.residuals,
+            "real_modes": self.real_modes,
+            "min_mpc": self.min_mpc,
+            "orientation": self.orientation,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """Everything a fit produced.
+
+    Attributes
+    ----------
+    modal_model : ModalModel
+        Modes sorted by frequency, with residues, participation, residual terms, MPC, MPD and
+        per-FRF fit correlation (polyreference orientation: ``dofs`` x ``reference_dofs``).
+    diagram : StabilizationDiagram or None
+        The pLSCF stabilization diagram (also computed for the sdypy engine when it needed the
+        automatic targets; ``None`` when the sdypy engine had ``freqs_hz``).
+    synthesized : FRFSet
+        The fitted model over the band, same orientation, DOFs and FRF type as the input.
+    quality : FitQuality
+        Synthesized vs measured over the band, per FRF in polyreference orientation.
+    mode_correlation : ndarray of float, shape (n_modes,)
+        Per mode, the fit correlation around its resonance
+        (:func:`~modaltool.ident.quality.mode_band_correlation`), in ``modal_model`` order.
+    selection : SelectedPoles or None
+        The pLSCF selection (plscf engine, or the targets of the sdypy engine).
+    rejected : tuple of dict
+        Selected modes dropped by ``min_mpc``: ``frequency_hz``, ``damping_ratio``, ``mpc``.
+    transposed : bool
+        Whether the input was transposed for the fit.
+    band_hz : (float, float)
+        Band actually fitted, Hz.
+    timings_s : dict of str to float
+        Wall time of each step (``poles``, ``selection``, ``lsfd``, ``total``), s.
+    """
+
+    modal_model: ModalModel
+    diagram: StabilizationDiagram | None
+    synthesized: FRFSet
+    quality: FitQuality
+    mode_correlation: np.ndarray
+    selection: SelectedPoles | None
+    rejected: tuple[dict, ...]
+    transposed: bool
+    band_hz: tuple[float, float]
+    timings_s: dict
+
+
+def polyreference_orientation(frf: FRFSet, orientation: str = "auto") -> tuple[FRFSet, bool]:
+    """The FRF set with the polyreference (short) side as references, and whether it was transposed."""
+    if orientation not in ORIENTATIONS:
+        raise ParameterError(f"orientation {orientation!r} unknown: use one of {', '.join(ORIENTATIONS)}")
+    flip = orientation == "transposed" or (orientation == "auto" and frf.n_outputs < frf.n_references)
+    return (frf.transposed() if flip else frf), flip
+
+
+def _band(frf: FRFSet, band_hz: tuple[float, float] | None) -> tuple[float, float]:
+    f = frf.frequency_hz
+    if band_hz is None:
+        return float(f[0]), float(f[-1])
+    lo, hi = band_hz
+    if hi < f[0] or lo > f[-1]:
+        raise IdentificationError(
+            f"band {lo:g}-{hi:g} Hz lies outside the data ({f[0]:g}-{f[-1]:g} Hz, {', '.join(frf.source) or 'FRF set'})"
+        )
+    return float(max(lo, f[0])), float(min(hi, f[-1]))
+
+
+def _select(diagram: StabilizationDiagram, options: FitOptions) -> SelectedPoles:
+    if options.order is not None:
+        return select_at_order(diagram, options.order)
+    if options.freqs_hz is not None:
+        return select_near(diagram, list(options.freqs_hz))
+    return select_automatic(diagram)
+
+
+def _plscf_poles(data: FRFSet, band: tuple[float, float], options: FitOptions, timings: dict):
+    t0 = time.perf_counter()
+    poles_by_order = plscf(data, options.max_order, band_hz=band)
+    t1 = time.perf_counter()
+    diagram = stabilization_diagram(poles_by_order, options.criteria)
+    hint = f"no stable physical mode found in {band[0]:g}-{band[1]:g} Hz up to order {options.max_order}"
+    try:
+        selection = _select(diagram, options)
+    except IdentificationError as exc:
+        raise IdentificationError(f"{hint}: {exc}") from None
+    timings["poles"] = t1 - t0
+    timings["selection"] = time.perf_counter() - t1
+    if len(selection.poles) == 0:
+        raise IdentificationError(f"{hint}: widen the band, raise the order or give target frequencies")
+    return diagram, selection
+
+
+@contextlib.contextmanager
+def _one_blas_thread():
+    """Limit BLAS to one thread (threadpoolctl, when installed): sdypy's LSCF is 10-15x faster so."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # optional: without it sdypy runs, only slower
+        yield
+        return
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
+
+
+def _sdypy_fit(data: FRFSet, band: tuple[float, float], targets: np.ndarray, options: FitOptions) -> LSFDResult:
+    """Poles by sdypy-EMA's LSCF on the strongest reference column, residues by its LSFD on all."""
+    from sdypy import EMA
+
+    f = data.frequency_hz
+    lo, hi = band
+    # sdypy's LSCF is garbage with lower = 0 Hz: start at least one line above 0.
+    lower = max(lo, float(f[f > 0][0]))
+    # sdypy cuts the axis before the line closest to `upper`: ask for the next line to keep `hi`.
+    above = f[f > hi]
+    upper = float(above[0]) if above.size else hi
+    in_band = (f >= lo) & (f <= hi)
+    energy = np.sum(np.abs(data.frf[:, :, in_band]) ** 2, axis=(0, 2))
+    strongest = int(np.argmax(energy))
+    form = data.frf_type.name.lower()
+
+    def model(column: int):
+        return EMA.Model(
+            frf=np.array(data.frf[:, column, :]), freq=np.array(f), lower=lower, upper=upper,
+            pol_order_high=int(options.max_order), frf_form=form,
+        )
+
+    pole_model = model(strongest)
+    # sdypy draws tqdm bars on stderr inside its stabilization: keep the library silent.
+    with _one_blas_thread(), contextlib.redirect_stderr(io.StringIO()):
+        pole_model.get_poles(method="lscf", show_progress=False)
+        pole_model.select_closest_poles(list(targets))
+    index = np.asarray(pole_model.pole_ind, dtype=int)
+    picked = np.array([pole_model.all_poles[i][k] for i, k in index])
+    picked_hz = np.asarray(pole_model.nat_freq, dtype=float)
+    for target, pole, hz in zip(targets, picked, picked_hz):
+        if not np.isfinite(pole) or not np.isfinite(hz) or hz <= 0:
+            raise IdentificationError(f"sdypy-EMA found no stable pole near {target:g} Hz (it returned {pole})")
+        if abs(hz - target) > SDYPY_TARGET_TOLERANCE * target:
+            raise IdentificationError(
+                f"sdypy-EMA picked {hz:.2f} Hz for the target {target:g} Hz (more than "
+                f"{100 * SDYPY_TARGET_TOLERANCE:g} % away): no stable sdypy pole there"
+            )
+    pairs = [tuple(i) for i in index.tolist()]
+    if len(set(pairs)) != len(pairs):
+        dup = [float(t) for t, p in zip(targets, pairs) if pairs.count(p) > 1]
+        raise IdentificationError(f"sdypy-EMA gave one pole to several targets {dup} Hz; the modes are not resolved")
+    poles = np.where(picked.imag < 0, picked.conj(), picked)
+    n_out, n_ref, _ = data.frf.shape
+    residues = np.empty((n_out, n_ref, poles.size), dtype=complex)
+    lower_res = np.zeros((n_out, n_ref), dtype=complex)
+    upper_res = np.zeros((n_out, n_ref), dtype=complex)
+    for j in range(n_ref):  # sdypy's LSFD is per reference column
+        m = pole_model if j == strongest else model(j)
+        with _one_blas_thread():
+            # sdypy's fit excludes the line at f_upper; asking beyond its axis only warns and clamps.
+            m.get_constants(
+                whose_poles=pole_model, f_lower=lower, f_upper=min(upper, float(m.freq[-1])),
+                upper_r=options.residuals, lower_r=options.residuals,
+            )
+        residues[:, j, :] = m.A
+        lower_res[:, j] = m.LR
+        upper_res[:, j] = m.UR
+    return _sdypy_result(data, band, poles, residues, lower_res, upper_res, options.residuals)
+
+
+def _sdypy_result(data, band, poles, residues, lower_res, upper_res, residuals: bool) -> LSFDResult:
+    sub = data.band(*band)
+    synthesized = evaluate(sub.frequency_hz, poles, residues, lower_res if residuals else None, upper_res if residuals else None, sub.frf_type)
+    return LSFDResult(
+        frequency_hz=sub.frequency_hz,
+        poles=poles,
+        residues=residues,
+        lower_residuals=lower_res if residuals else None,
+        upper_residuals=upper_res if residuals else None,
+        synthesized=synthesized,
+        quality=fit_quality(sub.frf, synthesized),
+        frf_type=sub.frf_type,
+    )
+
+
+def fit_modes(frf: FRFSet, options: FitOptions | None = None) -> FitResult:
+    """Identify the modes of an FRF set: poles, selection, LSFD shapes and quality indicators.
+
+    Parameters
+    ----------
+    frf : FRFSet
+        Any orientation (see the module docstring); not modified.
+    options : FitOptions, optional
+
+    Returns
+    -------
+    FitResult
+
+    Raises
+    ------
+    IdentificationError
+        Band outside the data, no stable mode in the band, sdypy-EMA picks that are NaN,
+        shared or off target, or every mode rejected by ``min_mpc``.
+    ParameterError
+        Inconsistent options.
+    """
+    options = options or FitOptions()
+    start = time.perf_counter()
+    timings: dict[str, float] = {}
+    data, transposed = polyreference_orientation(frf, options.orientation)
+    band = _band(data, options.band_hz)
+    diagram = selection = None
+    if options.engine == "plscf" or options.freqs_hz is None:
+        diagram, selection = _plscf_poles(data, band, options, timings)
+    if options.engine == "plscf":
+        candidates = np.asarray(selection.poles, dtype=complex)
+    else:
+        candidates = np.sort(np.asarray(options.freqs_hz if options.freqs_hz is not None else selection.frequency_hz, float))
+
+    def estimate(kept: np.ndarray) -> LSFDResult:
+        t0 = time.perf_counter()
+        if options.engine == "plscf":
+            out = lsfd(data, kept, band_hz=band, residuals=options.residuals)
+        else:
+            out = _sdypy_fit(data, band, kept, options)
+        timings["lsfd" if options.engine == "plscf" else "sdypy"] = time.perf_counter() - t0
+        return out
+
+    fit = estimate(candidates)
+    shapes = mode_shapes(fit.residues, real_modes=options.real_modes)
+    model_mpc = mpc(shapes.shapes)
+    rejected: tuple[dict, ...] = ()
+    if options.min_mpc is not None and np.any(model_mpc < options.min_mpc):
+        keep = model_mpc >= options.min_mpc
+        freq_hz, zeta = modal_from_poles(fit.poles)
+        rejected = tuple(
+            {"frequency_hz": float(freq_hz[r]), "damping_ratio": float(zeta[r]), "mpc": float(model_mpc[r])}
+            for r in np.flatnonzero(~keep)
+        )
+        if not keep.any():
+            raise IdentificationError(
+                f"every selected mode has MPC below {options.min_mpc}: "
+                + ", ".join(f"{d['frequency_hz']:.1f} Hz (MPC {d['mpc']:.2f})" for d in rejected)
+            )
+        # Refit without the rejected modes so that the synthesis is the model that is reported.
+        fit = estimate(candidates[keep])
+        shapes = mode_shapes(fit.residues, real_modes=options.real_modes)
+    freq_hz, zeta = modal_from_poles(fit.poles)
+    order = np.argsort(freq_hz)
+    sorted_shapes = shapes.shapes[:, order]
+    model = ModalModel(
+        natural_frequencies_hz=freq_hz[order],
+        damping_ratios=zeta[order],
+        mode_shapes=sorted_shapes,
+        dofs=data.response_dofs,
+        reference_dofs=data.reference_dofs,
+        participation_factors=shapes.participation[:, order],
+        residues=fit.residues[:, :, order],
+        lower_residuals=fit.lower_residuals,
+        upper_residuals=fit.upper_residuals,
+        mpc=mpc(sorted_shapes),
+        mpd_deg=mpd_deg(sorted_shapes),
+        fit_correlation=fit.fit_correlation,
+        condition=frf.condition,
+        frf_type=frf.frf_type,
+        metadata={"engine": options.engine, "band_hz": list(band), "transposed": transposed, "source": list(frf.source)},
+    )
+    synthesized = FRFSet(
+        frequency_hz=fit.frequency_hz,
+        frf=fit.synthesized,
+        response_dofs=data.response_dofs,
+        reference_dofs=data.reference_dofs,
+        frf_type=data.frf_type,
+        condition=frf.condition,
+        geometry=frf.geometry,
+        source=(f"modaltool fit ({options.engine})",),
+    )
+    if transposed:
+        synthesized = synthesized.transposed()
+    timings["total"] = time.perf_counter() - start
+    return FitResult(
+        modal_model=model,
+        diagram=diagram,
+        synthesized=synthesized,
+        quality=fit.quality,
+        mode_correlation=mode_band_correlation(
+            fit.frequency_hz, data.band(*band).frf, fit.synthesized, model.natural_frequencies_hz, model.damping_ratios
+        ),
+        selection=selection,
+        rejected=rejected,
+        transposed=transposed,
+        band_hz=band,
+        timings_s=timings,
+    )
