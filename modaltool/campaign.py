@@ -38,7 +38,7 @@ import numpy as np
 from .errors import ParameterError
 from .frf import DOF, Condition, FRFSet, FRFType, Geometry
 from .mac import mac
-from .modes import poles_from_modal
+from .modes import ModalModel, poles_from_modal
 from .synth import residues_from_real_modes, synthesize
 from .units import format_pressure, parse_pressure
 from .workspace import write_json
@@ -72,6 +72,8 @@ TABLE1_MAC_PERCENT = np.array(
 )
 #: Smallest eigenvalue the signed Table 1 Gram matrix must have (keeps the shapes well apart).
 MIN_GRAM_EIGENVALUE = 0.02
+#: ``format`` key of the ground-truth records (``*.truth.json``).
+TRUTH_FORMAT = "modaltool-campaign-truth/1"
 #: Largest MAC (ratio) the 201 Hz mode may have with any Table 1 mode.
 LOW_MODE_MAC_LIMIT = 0.005
 
@@ -542,7 +544,7 @@ def ground_truth(modes: CampaignModes, sensors: Sequence[DOF], frfs: FRFSet, noi
     largest = np.max(np.abs(modes.mode_shapes), axis=0)
     geo = frfs.geometry
     return {
-        "format": "modaltool-campaign-truth/1",
+        "format": TRUTH_FORMAT,
         "description": "synthetic drum-brake roving-hammer campaign imitating Teoh, Ripin, Abdul Hamid (2013)",
         "generated_by": recipe,
         "modaltool_version": __version__,
@@ -633,6 +635,10 @@ FIXTURE_VARIANTS: tuple[FixtureVariant, ...] = (
 )
 
 
+#: UFF 55 files of the true modes (mass-normalised shapes, geometry 15), one per condition.
+MODE_FILES: dict[str, str] = {"drum_0.6MPa.modes.uff": "0.6MPa", "drum_0MPa.modes.uff": "0MPa"}
+
+
 def round_significant(values: np.ndarray, digits: int) -> np.ndarray:
     """Real and imaginary parts rounded to ``digits`` significant decimal digits.
 
@@ -702,3 +708,59 @@ def write_fixture(variant: FixtureVariant, folder: "str | os.PathLike") -> tuple
     else:
         write_uff58(data_path, frfs, binary=variant.file_format == "uff58b")
     return data_path, write_json(folder / variant.truth_name, truth)
+
+
+
+def truth_modal_model(truth: dict, source: str = "truth") -> ModalModel:
+    """The true modes of a campaign truth record as a :class:`ModalModel`.
+
+    Unlike a fitted model, the shapes keep their mass normalisation (1/sqrt(kg), real): that is
+    what :func:`frf_from_modes` and ``modaltool synth`` need to reproduce the FRF amplitudes.
+    ``reference_dofs`` are the truth's fixed sensors.
+
+    Parameters
+    ----------
+    truth : dict
+        A record as written beside each fixture (``*.truth.json``) or returned by :func:`build`.
+    source : str
+        Where the record came from, for error messages.
+
+    Raises
+    ------
+    FileFormatError
+        A missing key or inconsistent arrays (the message names the key).
+    """
+    from .errors import DimensionError, FileFormatError
+
+    try:
+        return ModalModel(
+            natural_frequencies_hz=np.asarray(truth["natural_frequencies_hz"], dtype=float),
+            damping_ratios=np.asarray(truth["damping_ratios"], dtype=float),
+            mode_shapes=np.asarray(truth["mode_shapes"], dtype=float),
+            dofs=tuple(DOF.parse(d) for d in truth["dofs"]),
+            reference_dofs=tuple(DOF.parse(d) for d in truth.get("sensor_dofs", [])),
+            condition=Condition(truth.get("pressure_pa"), truth.get("label", "")),
+            frf_type=FRFType.parse(truth.get("frf_type", "accelerance")),
+            metadata={"mode_shapes_scaling": "mass-normalised, 1/sqrt(kg)", "source": source},
+        )
+    except KeyError as exc:
+        raise FileFormatError(source, f"campaign truth record has no key {exc.args[0]!r}") from None
+    except (DimensionError, ValueError, TypeError) as exc:
+        raise FileFormatError(source, f"campaign truth record is inconsistent: {exc}") from None
+
+
+def write_modes_fixture(file_name: str, folder: "str | os.PathLike") -> Path:
+    """Write the true modes of a :data:`MODE_FILES` entry as UFF 55 (about 6 digits) into ``folder``.
+
+    Parameters
+    ----------
+    file_name : str
+        A key of :data:`MODE_FILES`.
+    folder : path-like
+    """
+    from .io import write_uff55
+
+    if file_name not in MODE_FILES:
+        raise ParameterError(f"no mode file {file_name!r}; known: {', '.join(MODE_FILES)}")
+    _, truth = build(MODE_FILES[file_name], n_references=2)
+    return write_uff55(Path(folder) / file_name, truth_modal_model(truth, file_name), geometry())

@@ -22,6 +22,8 @@ from .workspace import to_json
 #: Sub-command modules, in the order ``modaltool --help`` lists them.
 COMMANDS: tuple[str, ...] = (
     "info",
+    "synth",
+    "fit",
     "mac",
     "report",
     "sweep",
