@@ -96,7 +96,8 @@ def _condition(path: Path, meta: dict[str, tuple[str, str]]) -> FileCondition:
 def _numbers(path: Path, table: pd.DataFrame, column: str, first_line: int) -> np.ndarray:
     """A column as floats; text, empty, NaN or inf cells are errors naming line and column."""
     raw = table[column]
-    values = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=float)
+    # pandas types a clean column itself; only columns with text cells need coercion.
+    values = raw.to_numpy(dtype=float) if pd.api.types.is_numeric_dtype(raw) else pd.to_numeric(raw, errors="coerce").to_numpy(dtype=float)
     bad = ~np.isfinite(values)
     if bad.any():
         k = int(np.argmax(bad))
@@ -157,10 +158,12 @@ def csv_records(
     except UnicodeDecodeError as exc:
         raise FileFormatError(path, f"is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     lines = text.splitlines()
+    while lines and not lines[-1].strip():
+        lines.pop()
     meta, header = _metadata(path, lines)
     try:
         table = pd.read_csv(
-            io.StringIO("\n".join(lines[header:])), dtype=str, keep_default_na=False, skip_blank_lines=False, skipinitialspace=True
+            io.StringIO("\n".join(lines[header:])), keep_default_na=False, na_values=[], skip_blank_lines=False, skipinitialspace=True
         )
     except pd.errors.ParserError as exc:
         # pandas counts lines from the header row; name them as the file does.
@@ -170,9 +173,7 @@ def csv_records(
     frequency_column = table.columns[0]
     if frequency_column.lower() not in FREQUENCY_COLUMNS:
         raise FileFormatError(path, f"the first column must be 'frequency_hz', got {frequency_column!r}", f"line {header + 1}")
-    empty_rows = (table == "").all(axis=1).to_numpy()
-    n_rows = len(table) - int(np.argmax(~empty_rows[::-1])) if (~empty_rows).any() else 0
-    table = table.iloc[:n_rows]
+    n_rows = len(table)
     first_line = header + 2
     if n_rows < 2:
         raise FileFormatError(path, f"has {n_rows} data rows; an FRF needs at least 2 frequency lines")
