@@ -72,6 +72,23 @@ class TestUFF:
         with pytest.raises(FileFormatError, match=r"nan.uff: dataset 2 \(58\): FRF 1\+X/101\+Z has 1 NaN/inf values \(first at \d+ Hz\)"):
             read_frf(path)
 
+    def test_real_valued_frf(self, tmp_path):
+        path = write_pyuff(tmp_path / "mag.uff", [frf58(np.ones(11), np.linspace(0, 100, 11))])
+        with pytest.raises(FileFormatError, match=r"mag.uff: dataset 1 \(58\): an FRF with real values \(ordinate data type 4\)"):
+            read_frf(path)
+
+    def test_abscissa_not_frequency(self, tmp_path):
+        path = write_pyuff(tmp_path / "t.uff", [frf58(np.ones(11, complex), np.linspace(0, 1, 11), abscissa_spec_data_type=17)])
+        with pytest.raises(FileFormatError, match=r"t.uff: dataset 1 \(58\): abscissa specific data type 17 is not frequency \(18\)"):
+            read_frf(path)
+
+    def test_bad_direction_code(self, tmp_path):
+        path = write_pyuff(tmp_path / "d.uff", [frf58(np.ones(11, complex), np.linspace(0, 100, 11), rsp=(1, 0))])
+        text = path.read_text().replace("         1   0       NONE", "         1   9       NONE", 1)
+        path.write_text(text)
+        with pytest.raises(FileFormatError, match=r"d.uff: dataset 1 \(58\): DOF direction 9 must be one of -6..6"):
+            read_frf(path)
+
     def test_mismatched_axes_in_one_file(self, tmp_path):
         path = write_pyuff(tmp_path / "axes.uff", [
             frf58(np.ones(11, complex), np.linspace(0, 100, 11)),

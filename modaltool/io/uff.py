@@ -228,8 +228,8 @@ def frf_records(path: str | os.PathLike, datasets: Sequence[UFFDataset]) -> list
     Raises
     ------
     FileFormatError
-        A dataset 58 with a function type outside the standard's 0..27, an FRF whose type or
-        units cannot be told, or whose abscissa is not frequency.
+        A dataset 58 with a function type outside the standard's 0..27, an FRF with real
+        values, whose type or units cannot be told, or whose abscissa is not frequency.
     """
     path = Path(path)
     records = []
@@ -247,6 +247,10 @@ def frf_records(path: str | os.PathLike, datasets: Sequence[UFFDataset]) -> list
         abscissa = int(f.get("abscissa_spec_data_type", _UNKNOWN_SPEC_DATA_TYPE))
         if abscissa not in (FREQUENCY_SPEC_DATA_TYPE, _UNKNOWN_SPEC_DATA_TYPE):
             raise FileFormatError(path, f"abscissa specific data type {abscissa} is not frequency (18)", ds.location)
+        if not np.iscomplexobj(f["data"]):
+            raise FileFormatError(
+                path, f"an FRF with real values (ordinate data type {f['ord_data_type']}): magnitudes only? An FRF must be complex", ds.location
+            )
         unit = _frf_unit(path, ds, length, force)
         try:
             response, reference = DOF(int(f["rsp_node"]), int(f["rsp_dir"])), DOF(int(f["ref_node"]), int(f["ref_dir"]))
