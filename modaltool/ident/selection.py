@@ -188,6 +188,17 @@ def _selected(diagram: StabilizationDiagram, clusters: Sequence[np.ndarray], row
     )
 
 
+def _needed(diagram: StabilizationDiagram, min_support: float) -> int:
+    if not 0.0 < min_support <= 1.0:
+        raise ParameterError(f"min_support must lie in (0, 1], got {min_support!r}")
+    return max(1, int(np.ceil(min_support * diagram.orders.size)))
+
+
+def _supported_clusters(diagram: StabilizationDiagram, min_support: float) -> list[np.ndarray]:
+    need = _needed(diagram, min_support)
+    return [c for c in cluster_stable_poles(diagram) if c.size >= need]
+
+
 def select_automatic(diagram: StabilizationDiagram, min_support: float = 0.3) -> SelectedPoles:
     """The physical modes of a diagram, chosen without user input.
 
@@ -212,27 +223,29 @@ def select_automatic(diagram: StabilizationDiagram, min_support: float = 0.3) ->
     IdentificationError
         No cluster persists long enough (the message gives the best support found).
     """
-    if not 0.0 < min_support <= 1.0:
-        raise ParameterError(f"min_support must lie in (0, 1], got {min_support!r}")
-    clusters = cluster_stable_poles(diagram)
-    n_orders = diagram.orders.size
-    need = max(1, int(np.ceil(min_support * n_orders)))
-    kept = [c for c in clusters if c.size >= need]
+    kept = _supported_clusters(diagram, min_support)
     if not kept:
-        best = max((c.size for c in clusters), default=0)
+        best = max((c.size for c in cluster_stable_poles(diagram)), default=0)
         raise IdentificationError(
-            f"no mode is stable in {need} of the {n_orders} orders (min_support={min_support:g}); "
-            f"the best-supported stable pole persists over {best}: raise the order or loosen the criteria"
+            f"no mode is stable in {_needed(diagram, min_support)} of the {diagram.orders.size} orders "
+            f"(min_support={min_support:g}); the best-supported stable pole persists over {best}: "
+            "raise the order or loosen the criteria"
         )
     return _selected(diagram, kept, [_representative(diagram, c) for c in kept], "automatic")
 
 
-def select_near(diagram: StabilizationDiagram, frequencies_hz: Sequence[float], tolerance: float = 0.02) -> SelectedPoles:
+def select_near(
+    diagram: StabilizationDiagram,
+    frequencies_hz: Sequence[float],
+    tolerance: float = 0.02,
+    min_support: float = 0.1,
+) -> SelectedPoles:
     """For each target frequency, the stable mode closest to it (a different one per target).
 
-    The candidates are the clusters of stable poles (module docstring), each standing for its
-    representative pole; targets and clusters are paired one-to-one by least total relative
-    frequency distance, so two targets never share a pole.
+    The candidates are the clusters of stable poles (module docstring) stable in at least
+    ``min_support`` of the orders, each standing for its representative pole; targets and
+    clusters are paired one-to-one by least total relative frequency distance, so two targets
+    never share a pole, and a noise pole stable at one or two orders is never picked.
 
     Parameters
     ----------
@@ -241,6 +254,8 @@ def select_near(diagram: StabilizationDiagram, frequencies_hz: Sequence[float], 
         Target natural frequencies, Hz (``--freqs 1904,2414``).
     tolerance : float
         Largest relative distance between a target and its pole (0.02 = 2 %).
+    min_support : float
+        Fraction (0..1] of the diagram's orders a candidate must be stable in.
 
     Returns
     -------
@@ -250,7 +265,7 @@ def select_near(diagram: StabilizationDiagram, frequencies_hz: Sequence[float], 
     Raises
     ------
     ParameterError
-        No targets, a target <= 0 Hz, or a tolerance <= 0.
+        No targets, a target <= 0 Hz, a tolerance <= 0 or ``min_support`` outside (0, 1].
     IdentificationError
         A target without its own stable pole within ``tolerance``; the message names it.
     """
@@ -259,10 +274,10 @@ def select_near(diagram: StabilizationDiagram, frequencies_hz: Sequence[float], 
         raise ParameterError(f"target frequencies must be positive Hz values, got {targets.tolist()}")
     if not tolerance > 0:
         raise ParameterError(f"tolerance must be > 0, got {tolerance!r}")
-    clusters = cluster_stable_poles(diagram)
+    clusters = _supported_clusters(diagram, min_support)
     reps = np.array([_representative(diagram, c) for c in clusters], dtype=int)
     if reps.size == 0:
-        raise IdentificationError(f"no stable pole in the diagram to match {_hz_list(targets)}")
+        raise IdentificationError(f"no stable pole persists in the diagram to match {_hz_list(targets)}")
     f = diagram.frequency_hz[reps]
     relative = np.abs(f[None, :] - targets[:, None]) / targets[:, None]
     within = relative <= tolerance

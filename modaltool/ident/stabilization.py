@@ -20,7 +20,7 @@ References: B. Peeters et al. (2004), "The PolyMAX frequency-domain method", Sho
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -131,6 +131,9 @@ class StabilizationDiagram:
         See the module docstring.
     paired : ndarray of int, shape (n_poles,)
         Row of the previous-order pole paired with this one, -1 when unpaired.
+    computed_orders : ndarray of int, shape (n_orders,)
+        Every order the poles came from, including orders without an upper-half-plane pole
+        (default: the distinct values of ``order``).
     criteria : StabilityCriteria
     band_hz : tuple of float
         ``(low, high)`` Hz.
@@ -147,7 +150,8 @@ class StabilizationDiagram:
     vector_stable: np.ndarray
     criteria: StabilityCriteria
     band_hz: tuple[float, float]
-    paired: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    paired: np.ndarray | None = None
+    computed_orders: np.ndarray | None = None
 
     @property
     def stable(self) -> np.ndarray:
@@ -156,8 +160,8 @@ class StabilizationDiagram:
 
     @property
     def orders(self) -> np.ndarray:
-        """The distinct orders in the diagram, ascending, int (n_orders,)."""
-        return np.unique(self.order)
+        """The orders computed, ascending, int (n_orders,)."""
+        return np.unique(self.order) if self.computed_orders is None else np.asarray(self.computed_orders)
 
     @property
     def category(self) -> np.ndarray:
@@ -261,4 +265,5 @@ def stabilization_diagram(poles: PolesByOrder, criteria: StabilityCriteria = Sta
         criteria=criteria,
         band_hz=poles.band_hz,
         paired=paired,
+        computed_orders=np.asarray(poles.orders, dtype=int),
     )

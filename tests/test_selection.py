@@ -1,0 +1,191 @@
+"""Pole selection on the synthetic drum campaign (issue #3 acceptance numbers) and on hand-made sets."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+from modaltool import campaign
+from modaltool.errors import IdentificationError, ParameterError
+from modaltool.ident.plscf import plscf
+from modaltool.ident.selection import (SelectedPoles, cluster_stable_poles, select_at_order, select_automatic,
+                                       select_near)
+from modaltool.ident.stabilization import StabilizationDiagram, stabilization_diagram
+from modaltool.mac import mac
+from test_stabilization import by_order
+
+
+@functools.lru_cache(maxsize=None)
+def fitted(condition: str, n_references: int, noise: float = 0.0, seed: int = 0, band=(10.0, 5200.0), order=40,
+           sensor: str | None = None) -> tuple[StabilizationDiagram, dict]:
+    """Diagram of a campaign variant (pLSCF on the transposed roving-hammer set) and its truth."""
+    frf, truth = campaign.build(condition, n_references=n_references, noise=noise, seed=seed)
+    data = frf.transposed()
+    if sensor is not None:
+        data = data.select(references=[sensor])
+    return stabilization_diagram(plscf(data, order, band_hz=band)), truth
+
+
+def errors_against_truth(selected: SelectedPoles, truth: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Nearest true mode of each selected pole and the relative frequency and damping errors."""
+    f = np.asarray(truth["natural_frequencies_hz"])
+    z = np.asarray(truth["damping_ratios"])
+    nearest = np.argmin(np.abs(selected.frequency_hz[:, None] - f[None, :]), axis=1)
+    return nearest, (selected.frequency_hz - f[nearest]) / f[nearest], (selected.damping_ratio - z[nearest]) / z[nearest]
+
+
+class TestAutomatic:
+    @pytest.mark.parametrize("n_references", [1, 2])
+    def test_noise_free_applied_every_mode_exact_and_nothing_else(self, n_references):
+        diagram, truth = fitted("0.6MPa", n_references)
+        selected = select_automatic(diagram)
+        nearest, df, dz = errors_against_truth(selected, truth)
+        assert selected.method == "automatic"
+        assert selected.n_modes == 7 and sorted(nearest.tolist()) == list(range(7))  # 201 Hz .. 5016 Hz
+        assert np.max(np.abs(df)) <= 1e-4, df
+        assert np.max(np.abs(dz)) <= 1e-2, dz
+
+    @pytest.mark.parametrize("n_references, noise, seed", [(1, 0.01, 0), (1, 0.02, 1), (2, 0.01, 2), (2, 0.02, 0)])
+    def test_noisy_applied(self, n_references, noise, seed):
+        diagram, truth = fitted("0.6MPa", n_references, noise, seed)
+        selected = select_automatic(diagram)
+        nearest, df, dz = errors_against_truth(selected, truth)
+        assert selected.n_modes == 7 and sorted(nearest.tolist()) == list(range(7))
+        assert np.max(np.abs(df)) <= 1e-3, df
+        assert np.max(np.abs(dz)) <= 0.1, dz
+
+    def test_band_excludes_the_201_hz_mode(self):
+        diagram, truth = fitted("0.6MPa", 1, band=(1000.0, 5200.0), order=30)
+        selected = select_automatic(diagram)
+        nearest, df, _ = errors_against_truth(selected, truth)
+        assert selected.frequency_hz.min() > 1000.0
+        assert sorted(nearest.tolist()) == list(range(1, 7)) and np.max(np.abs(df)) <= 1e-4
+
+    def test_two_references_resolve_every_released_doublet(self):
+        diagram, truth = fitted("0MPa", 2, band=(1000.0, 5200.0), order=30)
+        selected = select_automatic(diagram)
+        nearest, df, dz = errors_against_truth(selected, truth)
+        assert selected.n_modes == 6 and nearest.tolist() == list(range(6))  # 1190/1191, 2848/2849.5, 4954/4956 Hz
+        assert np.max(np.abs(df)) <= 1e-5 and np.max(np.abs(dz)) <= 1e-2
+        for a in (0, 2, 4):  # the members of a doublet are told apart by their participation vectors
+            assert mac(selected.participation[:, a], selected.participation[:, a + 1])[0, 0] < 0.9
+
+    def test_single_reference_at_node_1_sees_one_member_of_each_doublet(self):
+        # the sin(n theta) partners have a node at the 0 deg sensor: they are not in the data,
+        # so LSCF finds exactly the three cos(n theta) members
+        diagram, truth = fitted("0MPa", 1, band=(1000.0, 5200.0), order=30)
+        selected = select_automatic(diagram)
+        nearest, df, _ = errors_against_truth(selected, truth)
+        visible = np.flatnonzero(truth["visible_at_sensors"])
+        assert nearest.tolist() == visible.tolist() == [0, 2, 4]
+        assert np.max(np.abs(df)) <= 1e-5
+
+    def test_selected_poles_are_rows_of_the_diagram(self):
+        diagram, _ = fitted("0.6MPa", 2)
+        selected = select_automatic(diagram)
+        assert np.all(diagram.stable[selected.index])
+        assert np.array_equal(diagram.pole[selected.index], selected.poles)
+        assert np.all(np.diff(selected.frequency_hz) > 0)
+        assert np.all(selected.support >= np.ceil(0.3 * diagram.orders.size))
+        assert np.all(selected.spread_frequency < 1e-3) and np.all(selected.spread_damping < 0.05)
+        assert [row["frequency_hz"] for row in selected.table()] == selected.frequency_hz.tolist()
+
+    def test_min_support_invalid(self):
+        diagram, _ = fitted("0.6MPa", 1)
+        with pytest.raises(ParameterError, match=r"min_support must lie in \(0, 1\], got 0"):
+            select_automatic(diagram, min_support=0)
+
+    def test_nothing_persists(self):
+        diagram, _ = fitted("0.6MPa", 1)
+        with pytest.raises(IdentificationError, match=r"no mode is stable in 40 of the 40 orders .* persists over 2[0-9]"):
+            select_automatic(diagram, min_support=1.0)
+
+
+class TestClusters:
+    def test_one_pole_per_order_and_doublets_apart(self):
+        diagram = stabilization_diagram(by_order([
+            (n, [(1190.0, 0.005, [1.0, 0.0]), (1191.0, 0.005, [0.0, 1.0]), (2000.0 + 40 * n, 0.01, [1.0, 1.0])])
+            for n in range(1, 8)
+        ]))
+        clusters = cluster_stable_poles(diagram)
+        assert len(clusters) == 2  # the drifting 2000+ Hz pole is never stable
+        for c in clusters:
+            assert np.unique(diagram.order[c]).size == c.size == 6
+            assert np.ptp(diagram.frequency_hz[c]) < 1e-9
+
+    def test_clusters_holding_poles_of_one_order_stay_apart(self):
+        # order 3 gains a second stable-looking pole 0.04 % away; it cannot share a cluster with
+        # the 1000 Hz pole at orders 3-4, so the two stay two clusters (3 and 5 stable members)
+        diagram = stabilization_diagram(by_order(
+            [(1, [(1000.0, 0.02, [1.0])]), (2, [(1000.0, 0.02, [1.0])]),
+             (3, [(1000.0, 0.02, [1.0]), (1000.4, 0.0201, [1.0])]), (4, [(1000.0, 0.02, [1.0]), (1000.4, 0.0201, [1.0])])]
+            + [(n, [(1000.4, 0.0201, [1.0])]) for n in range(5, 9)]
+        ))
+        clusters = cluster_stable_poles(diagram)
+        assert sorted(c.size for c in clusters) == [3, 5]
+        assert all(np.unique(diagram.order[c]).size == c.size for c in clusters)
+
+
+class TestNear:
+    def test_targets_get_the_closest_stable_modes(self):
+        diagram, truth = fitted("0.6MPa", 1)
+        selected = select_near(diagram, [2414.0, 1904.0])
+        assert selected.method == "near"
+        assert selected.frequency_hz == pytest.approx([1904.0, 2414.0], rel=1e-4)
+        automatic = select_automatic(diagram)
+        assert set(selected.index.tolist()) <= set(automatic.index.tolist())
+
+    def test_each_doublet_member_gets_its_own_pole(self):
+        diagram, _ = fitted("0MPa", 2, band=(1000.0, 5200.0), order=30)
+        selected = select_near(diagram, [1190.0, 1191.0])
+        assert selected.frequency_hz == pytest.approx([1190.0, 1191.0], rel=1e-6)
+
+    def test_two_targets_never_share_a_pole(self):
+        diagram, _ = fitted("0.6MPa", 1)
+        with pytest.raises(IdentificationError, match=r"no stable pole of its own within 2.0% of 1\d{3}(\.\d+)? Hz .*targets 1904, 1910 Hz"):
+            select_near(diagram, [1904.0, 1910.0])
+
+    def test_target_without_a_stable_pole(self):
+        diagram, _ = fitted("0.6MPa", 1)
+        with pytest.raises(IdentificationError, match=r"within 2.0% of 3400 Hz \(nearest stable mode 3802.0 Hz"):
+            select_near(diagram, [1904.0, 3400.0])
+
+    @pytest.mark.parametrize("targets, kwargs, message", [
+        ([], {}, r"target frequencies must be positive Hz values, got \[\]"),
+        ([1904.0, -5.0], {}, r"got \[1904.0, -5.0\]"),
+        ([1904.0], {"tolerance": 0.0}, "tolerance must be > 0, got 0.0"),
+        ([1904.0], {"min_support": 2.0}, r"min_support must lie in \(0, 1\], got 2.0"),
+    ])
+    def test_invalid(self, targets, kwargs, message):
+        diagram, _ = fitted("0.6MPa", 1)
+        with pytest.raises(ParameterError, match=message):
+            select_near(diagram, targets, **kwargs)
+
+    def test_empty_diagram(self):
+        diagram = stabilization_diagram(by_order([(1, [(1000.0, 0.02, [1.0])])]))
+        with pytest.raises(IdentificationError, match="no stable pole persists in the diagram to match 1000 Hz"):
+            select_near(diagram, [1000.0])
+
+
+class TestAtOrder:
+    def test_stable_poles_of_one_order(self):
+        diagram, truth = fitted("0.6MPa", 2)
+        selected = select_at_order(diagram, 30)
+        assert selected.method == "order"
+        assert np.all(diagram.order[selected.index] == 30) and np.all(diagram.stable[selected.index])
+        assert selected.index.size == np.sum(diagram.stable & (diagram.order == 30))
+        nearest, df, _ = errors_against_truth(selected, truth)
+        assert set(range(7)) <= set(nearest[np.abs(df) < 1e-4].tolist())
+        assert np.all(selected.support >= 1)
+
+    def test_order_without_stable_poles(self):
+        diagram, _ = fitted("0.6MPa", 1)
+        with pytest.raises(IdentificationError, match="no stable pole at order 1: choose another order"):
+            select_at_order(diagram, 1)
+
+    def test_order_not_computed(self):
+        diagram, _ = fitted("0.6MPa", 1)
+        with pytest.raises(ParameterError, match=r"order 55 is not in the diagram \(orders 1..40\)"):
+            select_at_order(diagram, 55)
