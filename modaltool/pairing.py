@@ -206,7 +206,8 @@ class CrossPairing:
     modal_scale_factors : ndarray of complex, shape (n_pairs,)
         ``a_i ~ msf * b_j`` for each pair (least squares on ``dofs``).
     comac : ndarray of float, shape (n_dofs,)
-        COMAC of the paired shapes per DOF (1 where the conditions agree); zeros when no pair.
+        COMAC per DOF of the paired shapes, each partner scaled onto its mode by the modal scale
+        factor first (1 where the conditions agree); zeros when no pair.
     unpaired_a, unpaired_b : tuple of int
         Modes with no partner at or above ``min_mac``.
     min_mac : float
@@ -620,7 +621,9 @@ def pair_conditions(
         for i, j in zip(ia, ib)
     )
     msf = np.array([modal_scale_factor(shapes_a[:, i], shapes_b[:, j])[0, 0] for i, j in zip(ia, ib)], dtype=complex)
-    coordinate_mac = comac(shapes_a[:, ia], shapes_b[:, ib]) if ia.size else np.zeros(rows_a.size)
+    # COMAC sums over modes, so each partner is first scaled onto its mode (MSF): otherwise a
+    # partner that came out with the opposite sign or phase cancels the others' agreement
+    coordinate_mac = comac(shapes_a[:, ia], shapes_b[:, ib] * msf[None, :]) if ia.size else np.zeros(rows_a.size)
     return CrossPairing(
         dofs=tuple(a.dofs[i] for i in rows_a),
         cross_mac=cross,

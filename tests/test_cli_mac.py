@@ -47,6 +47,7 @@ class TestReport:
         assert "condition: 0.6MPa (600000 Pa)" in out
         assert "   1904     1.427  100.000   69.501    5.212    1.287    2.034" in out
         assert "left out below 1000 Hz: 201 Hz" in out
+        assert "dominant diametral order: 1315 Hz " in out
         assert "coupling pair: 1904 Hz (6.08 %) and 2414 Hz (4.74 %), MAC 69.5 %, 510 Hz apart" in out
         assert "runner-up: 2414/2909 Hz, MAC 22.7 %, 495 Hz apart" in out
         assert "warning" not in err
@@ -163,6 +164,9 @@ class TestAgainst:
         np.testing.assert_allclose(frame.to_numpy(), 100 * truth.cross_mac, atol=1e-6)
         assert (folder(ws) / "crossmac.png").read_bytes()[:8] == PNG_SIGNATURE
         assert json.loads((folder(ws) / "crossmac.json").read_text())["pairs"] == cross["pairs"]
+        worst = int(np.argmin(truth.comac))
+        assert f"COMAC of the paired modes: mean {100 * truth.comac.mean():.1f} %, lowest {100 * truth.comac[worst]:.1f} % at {truth.dofs[worst]}" in err
+        np.testing.assert_allclose(cross["comac"], truth.comac)
         for p in truth.pairs:
             fa, fb = p.frequencies_hz
             assert f"{fa:.0f} Hz (0.6MPa) descends from {fb:.0f} Hz (0MPa): MAC {100 * p.mac:.1f} %" in err

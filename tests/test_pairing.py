@@ -348,6 +348,19 @@ class TestPairConditions:
         np.testing.assert_allclose(result.modal_scale_factors, scale, rtol=1e-12)
         np.testing.assert_allclose(result.comac, 1.0, rtol=1e-12)
 
+    def test_comac_ignores_the_sign_and_phase_of_each_partner(self):
+        free = free_model()
+        turned = free.mode_shapes * np.array([1.0, -1.0, 1j])[None, :]
+        other = ModalModel(free.natural_frequencies_hz, free.damping_ratios, turned, free.dofs)
+        result = pair_conditions(other, free)
+        np.testing.assert_allclose(result.modal_scale_factors, [1.0, -1.0, 1j], atol=1e-12)
+        np.testing.assert_allclose(result.comac, 1.0, rtol=1e-12)
+        # where one partner differs, COMAC drops at exactly those DOFs
+        bent = turned.copy()
+        bent[:4, 2] = 0.0
+        result = pair_conditions(ModalModel(free.natural_frequencies_hz, free.damping_ratios, bent, free.dofs), free)
+        assert np.all(result.comac[:4] < 0.98) and np.all(result.comac[4:] > 0.995)
+
     def test_dof_subset_and_threshold(self):
         free = free_model()
         result = pair_conditions(free, free, min_mac=1.0 - 1e-9, dofs=parse_dof_selection("1-9", free.dofs))

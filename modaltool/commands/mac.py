@@ -101,6 +101,12 @@ def _cross(args, console, workspace: Workspace, model: ModalModel, dofs, folder:
             f"MAC {100 * p.mac:.1f} %, frequency shift {p.frequencies_hz[0] - p.frequencies_hz[1]:+.0f} Hz"
         )
         pairs.append({**p.to_dict(), "modal_scale_factor": {"re": float(msf.real), "im": float(msf.imag)}})
+    if cross.pairs:
+        worst = int(np.argmin(cross.comac))
+        console.echo(
+            f"  COMAC of the paired modes: mean {100 * cross.comac.mean():.1f} %, lowest {100 * cross.comac[worst]:.1f} % "
+            f"at {cross.dofs[worst]} (where the two conditions' shapes disagree most)"
+        )
     unpaired = [float(fa[i]) for i in cross.unpaired_a]
     for i in cross.unpaired_a:
         j = int(np.argmax(cross.cross_mac[i]))
@@ -146,6 +152,8 @@ def run(args: argparse.Namespace, console) -> dict:
     console.echo(f"AutoMAC (%) of the {len(candidates)} modes at or above {args.min_freq:g} Hz, on {len(pair.dofs)} of {len(model.dofs)} DOFs")
     for line in _table(pair.auto_mac, freq, freq):
         console.echo(line)
+    if pair.orders is not None:
+        console.echo("dominant diametral order: " + ", ".join(f"{f:.0f} Hz {k}" for f, k in zip(freq, pair.orders)))
     excluded = [f for f in model.natural_frequencies_hz if f < args.min_freq]
     if excluded:
         console.echo(f"left out below {args.min_freq:g} Hz: {', '.join(f'{f:.0f}' for f in excluded)} Hz")
