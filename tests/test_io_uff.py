@@ -329,3 +329,34 @@ class TestAxisPrecision:
         got = read_frf(write_uff58(tmp_path / "b.uff", self.frfs(), binary=True))
         np.testing.assert_array_equal(got.frequency_hz, self.freq)
         assert read_datasets(tmp_path / "b.uff")[1].fields["abscissa_spacing"] == 0
+
+
+@pytest.mark.parametrize("binary", [False, True], ids=["ascii", "58b"])
+def test_property_round_trip(tmp_path, binary):
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+    from hypothesis.extra import numpy as hnp
+
+    @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @given(
+        values=hnp.arrays(complex, (2, 2, 7), elements=st.complex_numbers(max_magnitude=1e12, allow_nan=False, allow_infinity=False)),
+        start=st.floats(0, 1e4),
+        step=st.floats(1e-3, 1e3),
+        nodes=st.lists(st.integers(0, 999999), min_size=4, max_size=4, unique=True),
+        dirs=st.lists(st.sampled_from([-6, -3, -1, 0, 1, 2, 3, 5, 6]), min_size=4, max_size=4),
+    )
+    def check(values, start, step, nodes, dirs):
+        dofs = [DOF(n, d) for n, d in zip(nodes, dirs)]
+        want = FRFSet(start + step * np.arange(7), values, dofs[:2], dofs[2:], condition=Condition(3e5))
+        got = read_frf(write_uff58(tmp_path / "h.uff", want, binary=binary))
+        assert got.response_dofs == want.response_dofs and got.reference_dofs == want.reference_dofs
+        if binary:
+            np.testing.assert_array_equal(got.frequency_hz, want.frequency_hz)
+            np.testing.assert_array_equal(got.frf, want.frf)
+        else:
+            # 7-digit start and step: each line within 5e-7 of (start + line x step) relative.
+            np.testing.assert_allclose(got.frequency_hz, want.frequency_hz, rtol=5e-7 * 7, atol=1e-300)
+            np.testing.assert_allclose(got.frf.real, want.frf.real, rtol=ASCII_RTOL, atol=1e-300)
+            np.testing.assert_allclose(got.frf.imag, want.frf.imag, rtol=ASCII_RTOL, atol=1e-300)
+
+    check()
