@@ -266,6 +266,14 @@ class TestVendorLikeFiles:
         assert info["modes"] == [{"mode": 1, "frequency_hz": 600.0, "damping_ratio": 0.02}]
         assert "1 x 9999 not read by pyuff" in info["holds"]
 
+    def test_windows_line_endings(self, tmp_path):
+        want = small_set(2, 2)
+        unix = write_uff58(tmp_path / "unix.uff", want).read_bytes()
+        (tmp_path / "crlf.uff").write_bytes(unix.replace(b"\n", b"\r\n"))
+        got = read_frf(tmp_path / "crlf.uff")
+        assert_same_frfset(got, want, ASCII_RTOL)
+        np.testing.assert_array_equal(got.geometry.nodes, want.geometry.nodes)
+
     def test_file_without_frf_is_refused_with_its_content(self, tmp_path):
         t = np.linspace(0.0, 0.1, 64)
         path = write_pyuff(tmp_path / "time.uff", [
