@@ -35,7 +35,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .errors import ParameterError
+from .errors import DimensionError, ParameterError
 from .frf import DOF, Condition, FRFSet, FRFType, Geometry
 from .mac import mac
 from .modes import ModalModel, poles_from_modal
@@ -113,7 +113,7 @@ class DrumMode:
 
 def _doublet(frequency_hz: float, damping_ratio: float, order: int, split_hz: float, mass_kg: float) -> tuple[DrumMode, ...]:
     # sin(n theta) = cos(n (theta - 90/n deg)): the partner with a node at 0 deg (node 1)
-    name = f"{order} diametral"
+    name = f"{order}{'nd' if order == 2 else 'rd' if order == 3 else 'th'} diametral"
     return (
         DrumMode(frequency_hz, damping_ratio, order, 0.0, 0.0, 0.0, mass_kg, f"{name} cos"),
         DrumMode(frequency_hz + split_hz, damping_ratio, order, 90.0 / order, 0.0, 0.0, mass_kg, f"{name} sin"),
@@ -208,8 +208,10 @@ def shapes_with_gram(patterns: np.ndarray, gram: np.ndarray, keep: int) -> np.nd
         ``gram ** 2``.
     """
     d = np.asarray(patterns, dtype=float)
-    d = d / np.linalg.norm(d, axis=0)
     n_modes = d.shape[1]
+    if np.shape(gram) != (n_modes, n_modes):
+        raise DimensionError(f"gram {np.shape(gram)} must be ({n_modes}, {n_modes}) for patterns {d.shape}")
+    d = d / np.linalg.norm(d, axis=0)
     order = [keep] + [k for k in range(n_modes) if k != keep]
     eig = np.linalg.eigvalsh(gram)
     if eig[0] <= 0:
@@ -260,6 +262,10 @@ def signed_gram(mac_ratio: np.ndarray, correlation: np.ndarray, min_eigenvalue: 
     """
     magnitude = np.sqrt(np.asarray(mac_ratio, dtype=float))
     n = magnitude.shape[0]
+    if magnitude.shape != (n, n) or np.shape(correlation) != (n, n):
+        raise DimensionError(f"MAC {magnitude.shape} and correlation {np.shape(correlation)} must be the same square shape")
+    if n > 7:  # 2^21 sign patterns is the most an exhaustive search should try
+        raise ParameterError(f"exhaustive sign search is for at most 7 modes, got {n}")
     iu = np.triu_indices(n, 1)
     bits = (np.arange(2 ** iu[0].size)[:, None] >> np.arange(iu[0].size)) & 1
     signs = 1.0 - 2.0 * bits  # (n_patterns, n_pairs)
@@ -730,7 +736,7 @@ def truth_modal_model(truth: dict, source: str = "truth") -> ModalModel:
     FileFormatError
         A missing key or inconsistent arrays (the message names the key).
     """
-    from .errors import DimensionError, FileFormatError
+    from .errors import FileFormatError
 
     try:
         return ModalModel(

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from modaltool import campaign
-from modaltool.errors import ParameterError
+from modaltool.errors import DimensionError, ParameterError
 from modaltool.frf import DOF
 from modaltool.mac import mac
 
@@ -275,6 +275,14 @@ class TestShapeConstruction:
     def test_no_sign_pattern(self):
         with pytest.raises(ParameterError, match=r"no sign pattern .* eigenvalues > 0.9"):
             campaign.signed_gram(campaign.TABLE1_MAC_PERCENT / 100, np.eye(6), min_eigenvalue=0.9)
+
+    def test_shape_mismatches(self):
+        with pytest.raises(DimensionError, match=r"gram \(2, 2\) must be \(3, 3\)"):
+            campaign.shapes_with_gram(np.eye(36)[:, :3], np.eye(2), keep=0)
+        with pytest.raises(DimensionError, match=r"MAC \(3, 3\) and correlation \(2, 2\)"):
+            campaign.signed_gram(np.eye(3), np.eye(2))
+        with pytest.raises(ParameterError, match="at most 7 modes, got 8"):
+            campaign.signed_gram(np.eye(8), np.eye(8))
 
     def test_frf_from_modes_unknown_dof(self):
         with pytest.raises(ParameterError, match=r"no shape at 40\+X \(it has 36 DOFs\)"):
