@@ -153,7 +153,8 @@ class CouplingPair:
     dofs : tuple of DOF
         DOFs the MAC was computed on.
     orders : ndarray of int, shape (n_candidates,), or None
-        Dominant circumferential order of each candidate when the DOFs form a ring.
+        Dominant circumferential order of each candidate, from all the model's ring DOFs, when
+        they form a ring.
     """
 
     mode_indices: tuple[int, int]
@@ -407,15 +408,37 @@ def circumferential_orders(shapes: np.ndarray, angles_rad: np.ndarray) -> tuple[
     return orders.astype(int), power[orders, np.arange(x.shape[1])] / total
 
 
-def _aliasing_warning(pair: ModePair, orders: dict[int, int], n_ring: int, thresholds: PairingThresholds) -> str | None:
-    ki, kj = (orders[i] for i in pair.indices)
-    if ki != kj or ki == 0 or n_ring >= thresholds.points_per_wave * ki:
-        return None
+def points_per_revolution(angles_rad: np.ndarray) -> int:
+    """How many equally spaced points round the ring the sampling of ``angles_rad`` amounts to.
+
+    ``2 pi`` over the median spacing: a contiguous arc of a 36-point ring counts as 36, every
+    third point of it as 12. Aliasing follows the spacing, not the number of points.
+
+    Parameters
+    ----------
+    angles_rad : ndarray of float, shape (n_points,)
+        Ascending angles of the points, rad.
+    """
+    theta = np.sort(np.asarray(angles_rad, dtype=float).reshape(-1))
+    gaps = np.diff(np.r_[theta, theta[0] + 2 * np.pi])
+    return max(int(round(2 * np.pi / np.median(gaps))), theta.size)
+
+
+def _aliasing_warning(pair: ModePair, orders: np.ndarray, n_rev: int, thresholds: PairingThresholds) -> str | None:
+    ki, kj = (int(orders[i]) for i in pair.indices)
     f1, f2 = pair.frequencies_hz
-    aliases = f"{n_ring - ki} or {n_ring + ki}" if n_ring - ki != ki else f"{n_ring + ki}"
+    where = f"ring DOFs {360 / n_rev:.3g} deg apart ({n_rev} per revolution)"
+    if ki != kj and ((ki - kj) % n_rev == 0 or (ki + kj) % n_rev == 0):
+        return (
+            f"possible spatial aliasing: {f1:.0f} Hz (diametral order {ki}) and {f2:.0f} Hz (order {kj}) look alike on "
+            f"{where}; their MAC of {100 * pair.mac:.1f} % on these DOFs may come from the sampling - use more DOFs"
+        )
+    if ki != kj or ki == 0 or n_rev >= thresholds.points_per_wave * ki:
+        return None
+    aliases = f"{n_rev - ki} or {n_rev + ki}" if n_rev - ki != ki else f"{n_rev + ki}"
     return (
         f"possible spatial aliasing: {f1:.0f} Hz and {f2:.0f} Hz both look like diametral order {ki} on "
-        f"{n_ring} ring DOFs, which cannot tell order {ki} from {aliases}; their MAC of {100 * pair.mac:.1f} % "
+        f"{where}, which cannot tell order {ki} from {aliases}; their MAC of {100 * pair.mac:.1f} % "
         f"may come from too few DOFs (fewer than {thresholds.points_per_wave:g} per wavelength) - measure more points around the rim"
     )
 
@@ -465,7 +488,10 @@ def select_coupling_pair(
     dofs : sequence of DOF, optional
         Compute the MAC on these DOFs only (e.g. near the shoe contact); all by default.
     geometry : Geometry, optional
-        Node coordinates for the ring layout (see :func:`ring_layout`) of the aliasing check.
+        Node coordinates for the ring layout (see :func:`ring_layout`) of the aliasing check:
+        two modes whose orders the spacing of the used ring DOFs cannot tell apart (``k`` and
+        ``n - k`` or ``n + k`` for ``n`` points per revolution), or that share an order ``k``
+        with fewer than ``thresholds.points_per_wave`` points per wavelength, are warned about.
     thresholds : PairingThresholds
 
     Raises
@@ -541,15 +567,18 @@ def select_coupling_pair(
                 )
     if chosen.mac < thresholds.weak_mac:
         warnings.append(f"weak coupling evidence: the pair's MAC is only {100 * chosen.mac:.1f} %")
-    layout = ring_layout(used_dofs, geometry)
+    # orders come from the whole ring (the best sampling of each mode); aliasing from the
+    # spacing of the ring DOFs the MAC actually used
+    layout = ring_layout(model.dofs, geometry)
     orders = None
     if layout is not None:
-        ring_orders, _ = circumferential_orders(shapes[layout.rows], layout.angles_rad)
-        by_mode = {int(m): int(k) for m, k in enumerate(ring_orders)}
-        alias = _aliasing_warning(chosen, by_mode, layout.n_points, thresholds)
-        if alias:
-            warnings.append(alias)
+        ring_orders, _ = circumferential_orders(model.mode_shapes[layout.rows], layout.angles_rad)
         orders = ring_orders[candidates]
+        used = np.isin(layout.rows, rows)
+        if np.count_nonzero(used) >= 3:
+            alias = _aliasing_warning(chosen, ring_orders, points_per_revolution(layout.angles_rad[used]), thresholds)
+            if alias:
+                warnings.append(alias)
     i, j = chosen.indices
     return CouplingPair(
         mode_indices=(i, j),

@@ -15,6 +15,7 @@ from modaltool.pairing import (
     dof_rows,
     pair_conditions,
     parse_dof_selection,
+    points_per_revolution,
     ring_layout,
     select_coupling_pair,
     shared_dofs,
@@ -252,7 +253,30 @@ class TestSelectCouplingPair:
         np.testing.assert_array_equal(pair.orders, [2, 3, 3])
         alias = [w for w in pair.warnings if "spatial aliasing" in w]
         assert len(alias) == 1
-        assert "diametral order 3 on 8 ring DOFs, which cannot tell order 3 from 5 or 11" in alias[0]
+        assert "diametral order 3 on ring DOFs 45 deg apart (8 per revolution), which cannot tell order 3 from 5 or 11" in alias[0]
+
+    def test_sparse_dof_subset_aliases_orders_the_full_ring_separates(self):
+        # orders 3 and 9 on every third of 36 points (12 per revolution): 12 - 3 = 9
+        shapes = np.column_stack([np.cos(2 * THETA), np.cos(3 * THETA), np.cos(9 * THETA) + 0.2 * np.sin(4 * THETA)])
+        model = ModalModel([1100, 1500, 2600], [0.01] * 3, shapes, ring_dofs())
+        full = select_coupling_pair(model, pair=[1500, 2600])
+        assert full.mac < 1e-20 and not any("aliasing" in w for w in full.warnings)
+        sparse = parse_dof_selection(",".join(f"{n}+X" for n in range(1, 37, 3)), model.dofs)
+        pair = select_coupling_pair(model, dofs=sparse)
+        assert pair.frequencies_hz == (1500.0, 2600.0) and pair.mac > 0.9
+        np.testing.assert_array_equal(pair.orders, [2, 3, 9])
+        assert pair.warnings == (
+            "possible spatial aliasing: 1500 Hz (diametral order 3) and 2600 Hz (order 9) look alike on ring DOFs "
+            f"30 deg apart (12 per revolution); their MAC of {100 * pair.mac:.1f} % on these DOFs may come from the sampling - use more DOFs",
+        )
+        # a contiguous arc keeps the full ring's 10 deg spacing: no aliasing claim
+        arc = parse_dof_selection("1-12", model.dofs)
+        assert not any("aliasing" in w for w in select_coupling_pair(model, dofs=arc).warnings)
+
+    def test_points_per_revolution(self):
+        assert points_per_revolution(THETA) == 36
+        assert points_per_revolution(THETA[:10]) == 36
+        assert points_per_revolution(THETA[::3]) == 12
 
     def test_dense_ring_tells_the_same_orders_apart(self):
         # the same physical shapes on 36 points are orthogonal: no high MAC, no aliasing warning
@@ -275,7 +299,7 @@ class TestSelectCouplingPair:
         pair = select_coupling_pair(model, dofs=subset)
         assert pair.mac == pytest.approx(1.0)
         assert pair.dofs == subset
-        assert pair.orders is not None  # 10 ordered points are still read as a ring
+        assert pair.orders is not None and pair.orders.size == 3  # orders come from the whole ring
         assert select_coupling_pair(model).mac < 0.9
 
     def test_input_not_modified(self):
