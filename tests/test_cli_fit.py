@@ -1,0 +1,100 @@
+"""``modaltool fit`` end to end: UFF and CSV input, workspace files, JSON output, error exits."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from modaltool.campaign import build, campaign_modes
+from modaltool.cli import main
+from modaltool.io import read_frf, read_uff55, write_csv_frf, write_uff55, write_uff58
+from modaltool.workspace import Workspace
+
+TRUE_HZ = campaign_modes("0.6MPa").natural_frequencies_hz[1:]  # in 1000-5200 Hz
+TRUE_ZETA = campaign_modes("0.6MPa").damping_ratios[1:]
+
+
+@pytest.fixture(scope="module")
+def drum_files(tmp_path_factory) -> dict[str, Path]:
+    folder = tmp_path_factory.mktemp("drum")
+    frf, _ = build("0.6MPa", n_references=2)
+    return {
+        "uff": write_uff58(folder / "drum_0.6MPa.uff", frf, binary=True),
+        "csv": write_csv_frf(folder / "drum_0.6MPa.csv", frf),
+    }
+
+
+def _fit(capsys, *argv) -> tuple[int, dict, str]:
+    code = main(["fit", *map(str, argv), "--json", "--quiet"])
+    out, err = capsys.readouterr()
+    return code, (json.loads(out) if code == 0 else {}), err
+
+
+@pytest.mark.parametrize("kind", ["uff", "csv"])
+def test_fit_writes_the_condition_folder(kind, drum_files, workspace, capsys):
+    code, result, err = _fit(capsys, drum_files[kind], "--band", "1000:5200", "--workspace", workspace)
+    assert code == 0, err
+    freqs = np.array([m["frequency_hz"] for m in result["modes"]])
+    zeta = np.array([m["damping_ratio"] for m in result["modes"]])
+    assert freqs.size == TRUE_HZ.size
+    assert np.max(np.abs(freqs / TRUE_HZ - 1)) < 1e-4
+    assert np.max(np.abs(zeta / TRUE_ZETA - 1)) < 0.01
+    assert all(m["mpc"] > 0.99 and m["fit_correlation"] > 0.999 for m in result["modes"])
+    assert result["condition"] == "0.6MPa" and result["pressure_pa"] == pytest.approx(600e3)
+    folder = Path(workspace) / "conditions" / "0.6MPa"
+    names = {"modal_model.json", "modes.csv", "modes.uff", "synthesized.uff", "stabilization.png", "synthesis.png", "fit.json"}
+    assert names <= {p.name for p in folder.iterdir()}
+    assert {Path(p).name for p in result["files"].values()} == names
+    # The stored model is what `mac` / `predict-squeal` load without refitting.
+    stored = Workspace(workspace).load_modal_model(600e3)
+    assert np.allclose(stored.natural_frequencies_hz, freqs)
+    assert len(stored.dofs) == 36 and len(stored.reference_dofs) == 2
+    # UFF 55 keeps ~6 digits of the poles; UFF 58 holds the synthesized FRFs in input orientation.
+    shapes = read_uff55(folder / "modes.uff")
+    assert np.allclose(shapes.natural_frequencies_hz, freqs, rtol=1e-5)
+    synth = read_frf(folder / "synthesized.uff")
+    assert synth.frf.shape[:2] == (2, 36) and synth.frequency_hz[0] >= 1000.0
+    record = json.loads((folder / "fit.json").read_text())
+    assert record["options"]["band_hz"] == [1000.0, 5200.0] and record["inputs"] == [str(drum_files[kind])]
+    assert {"modaltool", "numpy", "scipy", "pyuff", "sdypy-EMA"} <= set(record["versions"])
+    assert record["timings_s"]["total"] > 0
+    csv_lines = (folder / "modes.csv").read_text().splitlines()
+    assert csv_lines[0].startswith("mode,frequency_hz,damping_ratio") and len(csv_lines) == 1 + freqs.size
+
+
+def test_human_table_and_sdypy_engine(drum_files, workspace, capsys):
+    code = main(["fit", str(drum_files["uff"]), "--band", "1000:5200", "--engine", "sdypy-ema",
+                 "--freqs", "1904,2414", "--workspace", str(workspace)])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    assert "condition: 0.6MPa" in out and "sdypy-ema" in out
+    rows = [line.split() for line in out.splitlines() if line.split() and all(c in "0123456789.- " for c in line)]
+    assert [float(r[1]) for r in rows] == pytest.approx([1904.0, 2414.0], rel=1e-3)
+    # sdypy has no stabilization diagram of ours to draw when targets are given.
+    assert not (Path(workspace) / "conditions" / "0.6MPa" / "stabilization.png").exists()
+
+
+def test_error_exits(drum_files, workspace, tmp_path, capsys):
+    code, _, err = _fit(capsys, drum_files["uff"], "--band", "600:900", "--workspace", workspace)
+    assert code == 2 and "no stable physical mode found in 600-900 Hz" in err
+    code, _, err = _fit(capsys, drum_files["uff"], "--band", "6000:7000", "--workspace", workspace)
+    assert code == 2 and "lies outside the data" in err
+    code, _, err = _fit(capsys, drum_files["uff"], "--order", "80", "--workspace", workspace)
+    assert code == 2 and "order 80 must be within 1..max_order=50" in err
+    modes_only = tmp_path / "modes_only.uff"
+    write_uff55(modes_only, _tiny_model())
+    code, _, err = _fit(capsys, modes_only, "--workspace", workspace)
+    assert code == 2 and "modes_only.uff" in err
+    code, _, err = _fit(capsys, tmp_path / "missing.uff", "--workspace", workspace)
+    assert code == 2 and "missing.uff" in err
+    assert not (Path(workspace) / "conditions").exists()  # nothing half-written by the failures
+
+
+def _tiny_model():
+    from modaltool.frf import DOF
+    from modaltool.modes import ModalModel
+
+    return ModalModel([1000.0], [0.01], np.ones((2, 1)), (DOF(1, 3), DOF(2, 3)))
