@@ -96,21 +96,3 @@ class TestReading:
         assert read_frf(path, pressure_pa=6e5, label="x").condition == Condition(6e5, "x")
         with pytest.raises(FileFormatError, match=r"c.csv: line 2: the given pressure 0.7MPa contradicts the file's pressure=0.6MPa"):
             read_frf(path, pressure_pa=7e5)
-
-    def test_contradicting_pressure_lines(self, tmp_path):
-        path = tmp_path / "c.csv"
-        path.write_text("# frf_type: accelerance\n# pressure_pa: 600000\n# pressure: 0.4MPa\nfrequency_hz,1+X/2+X re,1+X/2+X im\n1,1,0\n2,1,0\n")
-        with pytest.raises(FileFormatError, match=r"line 3: pressure=0.4MPa contradicts pressure=0.6MPa in line 2"):
-            read_csv_frf(path)
-
-    def test_unit_contradicting_frf_type(self, tmp_path):
-        path = tmp_path / "u.csv"
-        path.write_text("# frf_type: mobility\n# unit: g/N\nfrequency_hz,1+X/2+X re,1+X/2+X im\n1,1,0\n2,1,0\n")
-        with pytest.raises(FileFormatError, match=r"u.csv: line 2: unit 'g/N' is not a unit of mobility"):
-            read_csv_frf(path)
-
-    def test_unknown_unit(self, tmp_path):
-        path = tmp_path / "u.csv"
-        path.write_text("# unit: furlong/N\nfrequency_hz,1+X/2+X re,1+X/2+X im\n1,1,0\n2,1,0\n")
-        with pytest.raises(FileFormatError, match=r"u.csv: line 1: FRF unit 'furlong/N' is not <response>/<force>"):
-            read_csv_frf(path)

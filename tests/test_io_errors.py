@@ -118,94 +118,54 @@ class TestUFF:
             read_frf(path)
 
 
-class TestCSV:
-    def test_missing_column_of_a_pair(self, tmp_path):
-        path = tmp_path / "m.csv"
-        path.write_text("# frf_type: accelerance\nfrequency_hz,1+X/101+Z re,1+X/101+Z im,2+X/101+Z re\n1,1,0,1\n2,1,0,1\n")
-        with pytest.raises(FileFormatError, match=r"m.csv: column '2\+X/101\+Z re': has no partner column '2\+X/101\+Z im'"):
-            read_frf(path)
+PAIR = "frequency_hz,1+X/101+Z re,1+X/101+Z im"
 
-    def test_mixed_parts(self, tmp_path):
-        path = tmp_path / "m.csv"
-        path.write_text("# frf_type: accelerance\nfrequency_hz,1+X/101+Z re,1+X/101+Z im,1+X/101+Z mag\n1,1,0,1\n2,1,0,1\n")
-        with pytest.raises(FileFormatError, match=r"m.csv: column '1\+X/101\+Z re': mixes \['im', 'mag', 're'\]"):
-            read_frf(path)
+# (file content, the message that must follow "<file>: "), one row per way a CSV can be wrong.
+CSV_ERRORS = {
+    "missing-column": ("# frf_type: accelerance\nfrequency_hz,1+X/101+Z re,1+X/101+Z im,2+X/101+Z re\n1,1,0,1\n2,1,0,1\n",
+                       r"column '2\+X/101\+Z re': has no partner column '2\+X/101\+Z im'"),
+    "mixed-parts": ("# frf_type: accelerance\nfrequency_hz,1+X/101+Z re,1+X/101+Z im,1+X/101+Z mag\n1,1,0,1\n2,1,0,1\n",
+                    r"column '1\+X/101\+Z re': mixes \['im', 'mag', 're'\]"),
+    "text": (CSV_HEAD + "1,1,0\n2,1,0\n3,1,abc\n", r"line 5, column '1\+X/101\+Z im': text 'abc' in a number field \(1 bad cells"),
+    "nan": (CSV_HEAD + "1,1,0\n2,nan,0\n", r"line 4, column '1\+X/101\+Z re': an empty or NaN value"),
+    "NaN": (CSV_HEAD + "1,1,0\n2,NaN,0\n", r"line 4, column '1\+X/101\+Z re': an empty or NaN value"),
+    "empty-cell": (CSV_HEAD + "1,1,0\n2,,0\n", r"line 4, column '1\+X/101\+Z re': an empty or NaN value"),
+    "inf": (CSV_HEAD + "1,1,0\n2,inf,0\n", r"line 4, column '1\+X/101\+Z re': an infinite value 'inf'"),
+    "non-monotonic": (CSV_HEAD + "1,1,0\n3,1,0\n2,1,0\n", r"line 5, column 'frequency_hz': frequency 2 Hz does not increase after 3 Hz"),
+    "ragged": (CSV_HEAD + "1,1,0\n2,1,0,7\n", r"a row does not fit the header: .*line 4"),
+    "blank-line": (CSV_HEAD + "1,1,0\n\n2,1,0\n", r"line 4, column 'frequency_hz': an empty or NaN value"),
+    "column-name": ("# frf_type: accelerance\nfrequency_hz,H11 re,H11 im\n1,1,0\n2,1,0\n",
+                    r"column 'H11 re': is not '<response>/<reference> re\|im\|mag\|phase_deg'"),
+    "dof": ("# frf_type: accelerance\nfrequency_hz,1+Q/2+X re,1+Q/2+X im\n1,1,0\n2,1,0\n", r"column '1\+Q/2\+X re': '1\+Q' is not a DOF"),
+    "first-column": ("# frf_type: accelerance\ntime_s,1+X/2+X re,1+X/2+X im\n1,1,0\n2,1,0\n",
+                     r"line 2: the first column must be 'frequency_hz', got 'time_s'"),
+    "one-row": (CSV_HEAD + "1,1,0\n", r"has 1 data rows; an FRF needs at least 2 frequency lines"),
+    "no-frf-column": ("# frf_type: accelerance\nfrequency_hz\n1\n2\n", r"line 2: has a frequency column but no FRF columns"),
+    "comments-only": ("# frf_type: accelerance\n# label: x\n", r"has comment lines only"),
+    "no-frf-type": (PAIR + "\n1,1,0\n2,1,0\n", r"states neither '# frf_type: \.\.\.' nor '# unit: \.\.\.'"),
+    "unit-vs-type": ("# frf_type: mobility\n# unit: g/N\n" + PAIR + "\n1,1,0\n2,1,0\n", r"line 2: unit 'g/N' is not a unit of mobility"),
+    "unknown-unit": ("# unit: furlong/N\n" + PAIR + "\n1,1,0\n2,1,0\n", r"line 1: FRF unit 'furlong/N' is not <response>/<force>"),
+    "two-pressures": ("# frf_type: accelerance\n# pressure_pa: 600000\n# pressure: 0.4MPa\n" + PAIR + "\n1,1,0\n2,1,0\n",
+                      r"line 3: pressure=0.4MPa contradicts pressure=0.6MPa in line 2"),
+    "pressure-text": ("# frf_type: accelerance\n# pressure_pa: high\n" + PAIR + "\n1,1,0\n2,1,0\n", r"line 2: pressure_pa 'high' is not a number of Pa"),
+}
 
-    def test_text_in_a_number_field(self, tmp_path):
-        path = tmp_path / "t.csv"
-        path.write_text(CSV_HEAD + "1,1,0\n2,1,0\n3,1,abc\n")
-        with pytest.raises(FileFormatError, match=r"t.csv: line 5, column '1\+X/101\+Z im': text 'abc' in a number field \(1 bad cells"):
-            read_frf(path)
 
-    @pytest.mark.parametrize("cell", ["nan", "NaN", ""])
-    def test_nan_or_empty_cell(self, tmp_path, cell):
-        path = tmp_path / "n.csv"
-        path.write_text(CSV_HEAD + f"1,1,0\n2,{cell},0\n")
-        with pytest.raises(FileFormatError, match=r"n.csv: line 4, column '1\+X/101\+Z re': an empty or NaN value"):
-            read_frf(path)
+@pytest.mark.parametrize("content, message", CSV_ERRORS.values(), ids=CSV_ERRORS.keys())
+def test_bad_csv(tmp_path, content, message):
+    path = tmp_path / "bad.csv"
+    path.write_text(content)
+    with pytest.raises(FileFormatError, match=rf"bad.csv: {message}"):
+        read_csv_frf(path)
+    with pytest.raises(FileFormatError, match=rf"bad.csv: {message}"):
+        read_frf(path)
 
-    def test_infinite_value(self, tmp_path):
-        path = tmp_path / "i.csv"
-        path.write_text(CSV_HEAD + "1,1,0\n2,inf,0\n")
-        with pytest.raises(FileFormatError, match=r"i.csv: line 4, column '1\+X/101\+Z re': an infinite value 'inf'"):
-            read_frf(path)
 
-    def test_non_monotonic_frequency(self, tmp_path):
-        path = tmp_path / "f.csv"
-        path.write_text(CSV_HEAD + "1,1,0\n3,1,0\n2,1,0\n")
-        with pytest.raises(FileFormatError, match=r"f.csv: line 5, column 'frequency_hz': frequency 2 Hz does not increase after 3 Hz"):
-            read_frf(path)
-
-    def test_ragged_row(self, tmp_path):
-        path = tmp_path / "r.csv"
-        path.write_text(CSV_HEAD + "1,1,0\n2,1,0,7\n")
-        with pytest.raises(FileFormatError, match=r"r.csv: a row does not fit the header: .*line 4"):
-            read_frf(path)
-
-    def test_interior_blank_line(self, tmp_path):
-        path = tmp_path / "b.csv"
-        path.write_text(CSV_HEAD + "1,1,0\n\n2,1,0\n")
-        with pytest.raises(FileFormatError, match=r"b.csv: line 4, column 'frequency_hz': an empty or NaN value"):
-            read_frf(path)
-
-    def test_bad_column_name(self, tmp_path):
-        path = tmp_path / "c.csv"
-        path.write_text("# frf_type: accelerance\nfrequency_hz,H11 re,H11 im\n1,1,0\n2,1,0\n")
-        with pytest.raises(FileFormatError, match=r"c.csv: column 'H11 re': is not '<response>/<reference> re\|im\|mag\|phase_deg'"):
-            read_frf(path)
-
-    def test_bad_dof(self, tmp_path):
-        path = tmp_path / "d.csv"
-        path.write_text("# frf_type: accelerance\nfrequency_hz,1+Q/2+X re,1+Q/2+X im\n1,1,0\n2,1,0\n")
-        with pytest.raises(FileFormatError, match=r"d.csv: column '1\+Q/2\+X re': '1\+Q' is not a DOF"):
-            read_frf(path)
-
-    def test_first_column_not_frequency(self, tmp_path):
-        path = tmp_path / "h.csv"
-        path.write_text("# frf_type: accelerance\ntime_s,1+X/2+X re,1+X/2+X im\n1,1,0\n2,1,0\n")
-        with pytest.raises(FileFormatError, match=r"h.csv: line 2: the first column must be 'frequency_hz', got 'time_s'"):
-            read_csv_frf(path)
-
-    def test_too_few_rows_and_no_columns(self, tmp_path):
-        path = tmp_path / "one.csv"
-        path.write_text(CSV_HEAD + "1,1,0\n")
-        with pytest.raises(FileFormatError, match=r"one.csv: has 1 data rows; an FRF needs at least 2 frequency lines"):
-            read_frf(path)
-        path.write_text("# frf_type: accelerance\nfrequency_hz\n1\n2\n")
-        with pytest.raises(FileFormatError, match=r"one.csv: line 2: has a frequency column but no FRF columns"):
-            read_frf(path)
-
-    def test_comments_only(self, tmp_path):
-        path = tmp_path / "c.csv"
-        path.write_text("# frf_type: accelerance\n# label: x\n")
-        with pytest.raises(FileFormatError, match=r"c.csv: has comment lines only"):
-            read_frf(path)
-
-    def test_not_utf8(self, tmp_path):
-        path = tmp_path / "l.csv"
-        path.write_bytes(CSV_HEAD.encode() + b"1,1,0\n2,1,0\xff\n")
-        with pytest.raises(FileFormatError, match=r"l.csv: is not UTF-8 text"):
-            read_frf(path)
+def test_csv_not_utf8(tmp_path):
+    path = tmp_path / "l.csv"
+    path.write_bytes(CSV_HEAD.encode() + b"1,1,0\n2,1,0\xff\n")
+    with pytest.raises(FileFormatError, match=r"l.csv: is not UTF-8 text"):
+        read_frf(path)
 
 
 class TestAnyFile:
