@@ -140,6 +140,11 @@ class TestErrors:
         code, _, err = _run(capsys, str(model), "-o", str(tmp_path / "x.uff"))
         assert code == 2 and "has no key 'damping_ratios'" in err
 
+    def test_uff_without_mode_shapes(self, tmp_path, capsys):
+        code, _, err = _run(capsys, str(FIXTURES / "drum_0.6MPa_2ref.uff"), "-o", str(tmp_path / "x.csv"))
+        assert code == 2 and "drum_0.6MPa_2ref.uff: holds no mode shape (dataset 55" in err
+        assert not (tmp_path / "x.csv").exists()
+
     def test_broken_json(self, tmp_path, capsys):
         model = tmp_path / "t.json"
         model.write_text('{"format": ', encoding="utf-8")
