@@ -72,35 +72,11 @@ class TestUFF:
         with pytest.raises(FileFormatError, match=r"nan.uff: dataset 2 \(58\): FRF 1\+X/101\+Z has 1 NaN/inf values \(first at \d+ Hz\)"):
             read_frf(path)
 
-    def test_real_valued_frf(self, tmp_path):
-        path = write_pyuff(tmp_path / "mag.uff", [frf58(np.ones(11), np.linspace(0, 100, 11))])
-        with pytest.raises(FileFormatError, match=r"mag.uff: dataset 1 \(58\): an FRF with real values \(ordinate data type 4\)"):
-            read_frf(path)
-
-    def test_abscissa_not_frequency(self, tmp_path):
-        path = write_pyuff(tmp_path / "t.uff", [frf58(np.ones(11, complex), np.linspace(0, 1, 11), abscissa_spec_data_type=17)])
-        with pytest.raises(FileFormatError, match=r"t.uff: dataset 1 \(58\): abscissa specific data type 17 is not frequency \(18\)"):
-            read_frf(path)
-
     def test_bad_direction_code(self, tmp_path):
         path = write_pyuff(tmp_path / "d.uff", [frf58(np.ones(11, complex), np.linspace(0, 100, 11), rsp=(1, 0))])
         text = path.read_text().replace("         1   0       NONE", "         1   9       NONE", 1)
         path.write_text(text)
         with pytest.raises(FileFormatError, match=r"d.uff: dataset 1 \(58\): DOF direction 9 must be one of -6..6"):
-            read_frf(path)
-
-    def test_mismatched_axes_in_one_file(self, tmp_path):
-        path = write_pyuff(tmp_path / "axes.uff", [
-            frf58(np.ones(11, complex), np.linspace(0, 100, 11)),
-            frf58(np.ones(11, complex), np.linspace(0, 110, 11), ref=(102, 3)),
-        ])
-        with pytest.raises(FileFormatError, match=r"axes.uff: dataset 2 \(58\): frequency axis 0-110 Hz \(11 lines\) differs from 0-100 Hz \(11 lines\) of dataset 1 \(58\)"):
-            read_frf(path)
-
-    def test_same_pair_twice(self, tmp_path):
-        freq = np.linspace(0, 100, 11)
-        path = write_pyuff(tmp_path / "twice.uff", [frf58(np.ones(11, complex), freq), frf58(np.ones(11, complex), freq)])
-        with pytest.raises(FileFormatError, match=r"twice.uff: FRF 1\+Z/101\+Z appears twice \(again in dataset 2 \(58\)\)"):
             read_frf(path)
 
     def test_not_a_uff_file(self, tmp_path):
@@ -116,6 +92,26 @@ class TestUFF:
         path.write_text("    -1\nhello\n    -1\n")
         with pytest.raises(FileFormatError, match=r"odd.uff: dataset 1: its second line does not name a dataset type"):
             read_frf(path)
+
+
+F11 = np.linspace(0, 100, 11)
+ONES = np.ones(11, complex)
+
+# (datasets 58 as another tool wrote them, the message that must follow "<file>: ").
+UFF58_ERRORS = {
+    "real-values": ([frf58(np.ones(11), F11)], r"dataset 1 \(58\): an FRF with real values \(ordinate data type 4\)"),
+    "time-abscissa": ([frf58(ONES, F11 / 100, abscissa_spec_data_type=17)], r"dataset 1 \(58\): abscissa specific data type 17 is not frequency \(18\)"),
+    "axes-in-one-file": ([frf58(ONES, F11), frf58(ONES, 1.1 * F11, ref=(102, 3))],
+                         r"dataset 2 \(58\): frequency axis 0-110 Hz \(11 lines\) differs from 0-100 Hz \(11 lines\) of dataset 1 \(58\)"),
+    "pair-twice": ([frf58(ONES, F11), frf58(ONES, F11)], r"FRF 1\+Z/101\+Z appears twice \(again in dataset 2 \(58\)\)"),
+    "incomplete": ([frf58(ONES, F11), frf58(ONES, F11, rsp=(2, 3), ref=(102, 3))], r"merged FRF matrix is incomplete: 2 pairs missing"),
+}
+
+
+@pytest.mark.parametrize("datasets, message", UFF58_ERRORS.values(), ids=UFF58_ERRORS.keys())
+def test_bad_uff58(tmp_path, datasets, message):
+    with pytest.raises(FileFormatError, match=rf"bad.uff: {message}"):
+        read_frf(write_pyuff(tmp_path / "bad.uff", datasets))
 
 
 PAIR = "frequency_hz,1+X/101+Z re,1+X/101+Z im"
