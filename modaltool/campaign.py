@@ -302,7 +302,7 @@ def applied_gram() -> np.ndarray:
     return gram
 
 
-def condition_pressure(condition: "str | float") -> float:
+def condition_pressure(condition: str | float) -> float:
     """The campaign condition's line pressure in Pa from ``'0MPa'``, ``'0.6MPa'``, ``600000.0`` ...
 
     Parameters
@@ -343,7 +343,7 @@ class CampaignModes:
     pressure_pa: float
 
 
-def campaign_modes(condition: "str | float") -> CampaignModes:
+def campaign_modes(condition: str | float) -> CampaignModes:
     """The true modes of condition ``'0MPa'`` or ``'0.6MPa'``.
 
     Parameters
@@ -463,7 +463,7 @@ def frequency_axis(step_hz: float) -> np.ndarray:
 
 
 def build(
-    condition: "str | float",
+    condition: str | float,
     n_references: int = 2,
     noise: float = 0.0,
     seed: int = 0,
@@ -689,7 +689,7 @@ def fixture_data(variant: FixtureVariant) -> tuple[FRFSet, dict]:
     return frfs, truth
 
 
-def write_fixture(variant: FixtureVariant, folder: "str | os.PathLike") -> tuple[Path, Path]:
+def write_fixture(variant: FixtureVariant, folder: str | os.PathLike) -> tuple[Path, Path]:
     """Write a fixture's data file and its ``.truth.json`` into ``folder`` (atomically).
 
     Parameters
@@ -755,7 +755,7 @@ def truth_modal_model(truth: dict, source: str = "truth") -> ModalModel:
         raise FileFormatError(source, f"campaign truth record is inconsistent: {exc}") from None
 
 
-def write_modes_fixture(file_name: str, folder: "str | os.PathLike") -> Path:
+def write_modes_fixture(file_name: str, folder: str | os.PathLike) -> Path:
     """Write the true modes of a :data:`MODE_FILES` entry as UFF 55 (about 6 digits) into ``folder``.
 
     Parameters

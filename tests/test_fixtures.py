@@ -335,7 +335,7 @@ class TestCommittedFiles:
 
 def test_generator_reproduces_a_committed_file_bit_for_bit(tmp_path):
     variant = VARIANTS["drum_0.6MPa_1ref.csv"]
-    data, truth = campaign.write_fixture(variant, tmp_path)
+    data, _ = campaign.write_fixture(variant, tmp_path)
     assert data.read_bytes() == (FIXTURES / variant.file_name).read_bytes()
 
 
