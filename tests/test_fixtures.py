@@ -154,6 +154,10 @@ class TestPeakPicking:
         np.testing.assert_allclose(truth["damping_ratios"][::2], [0.00053, 0.0038, 0.0007])
         shapes = np.array(truth["mode_shapes"])
         np.testing.assert_allclose(mac(shapes), np.eye(6), atol=1e-12)  # orthogonal partners
+        # every split is below the half-power bandwidth 2 zeta f (1.26, 21.6, 6.9 Hz): no single
+        # FRF shows a doublet as two peaks, which is why the partners are checked one sensor each
+        bandwidth = 2 * np.array(truth["damping_ratios"][::2]) * fn[::2]
+        assert np.all(fn[1::2] - fn[::2] < bandwidth)
 
 
 # --- visibility at the sensors -----------------------------------------------------------------
