@@ -225,6 +225,8 @@ class TestErrors:
             code, _, err = run(capsys, "--pressure", "0.6MPa", *extra, "--workspace", str(ws))
             assert code == 2, extra
             assert message in err and err.startswith("modaltool: error: "), (extra, err)
+        # a failing command writes nothing, not even the parts it could have done
+        assert sorted(p.name for p in folder(ws).iterdir()) == ["modal_model.json"]
 
     def test_bad_argument_text(self, ws, capsys):
         with pytest.raises(SystemExit) as exc:

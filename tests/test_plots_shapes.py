@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from matplotlib.image import imread
+from test_pairing import TABLE1_HZ, TABLE1_PERCENT
 
 from modaltool.errors import DimensionError
 from modaltool.frf import DOF, Geometry
 from modaltool.modes import ModalModel
-from modaltool.pairing import ring_layout
 from modaltool.plots import save_figure
 from modaltool.plots.mac import plot_mac, plot_mac_bars
 from modaltool.plots.shapes import DEFORMATION_SCALE, plot_mode_shapes, plot_ring_shapes, plot_wireframe_shapes
@@ -137,8 +137,6 @@ class TestWireframe:
 
 class TestMACPictures:
     def test_heat_map_values_in_cells(self):
-        from test_pairing import TABLE1_HZ, TABLE1_PERCENT
-
         fig = plot_mac(TABLE1_PERCENT / 100, TABLE1_HZ, title="AutoMAC 0.6MPa")
         ax = fig.axes[0]
         texts = np.array([float(t.get_text()) for t in ax.texts]).reshape(6, 6)

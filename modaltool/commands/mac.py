@@ -78,16 +78,17 @@ def _write_csv(path: Path, matrix: np.ndarray, rows_hz: np.ndarray, columns_hz: 
     return atomic_write(path, "\n".join([header, *body]) + "\n")
 
 
-def _cross(args, console, workspace: Workspace, model: ModalModel, dofs, folder: Path, files: dict) -> dict:
-    from ..plots import save_figure
-    from ..plots.mac import plot_mac
-
+def _load_against(args, workspace: Workspace, model: ModalModel) -> ModalModel:
     if same_pressure(args.against, model.condition.pressure_pa):
         raise ParameterError(f"--against names the same condition as --pressure ({model.condition.key}); give another one, e.g. 0MPa")
     if not 0 <= args.min_mac <= 100:
         raise ParameterError(f"--min-mac {args.min_mac:g} must be a percentage in 0..100")
-    other = _load_with_shapes(workspace, args.against)
-    cross: CrossPairing = pair_conditions(model, other, min_mac=args.min_mac / 100, dofs=dofs)
+    return _load_with_shapes(workspace, args.against)
+
+
+def _cross(args, console, model: ModalModel, other: ModalModel, dofs) -> tuple[dict, CrossPairing]:
+    """Cross-MAC and pairing of two conditions, reported on the console; nothing is written."""
+    cross = pair_conditions(model, other, min_mac=args.min_mac / 100, dofs=dofs)
     fa, fb = model.natural_frequencies_hz, other.natural_frequencies_hz
     a_key, b_key = model.condition.key, other.condition.key
     console.echo("")
@@ -127,11 +128,7 @@ def _cross(args, console, workspace: Workspace, model: ModalModel, dofs, folder:
         "dofs": [str(d) for d in cross.dofs],
         "comac": cross.comac.tolist(),
     }
-    files["crossmac_csv"] = str(_write_csv(folder / "crossmac.csv", cross.cross_mac, fa, fb))
-    fig = plot_mac(cross.cross_mac, fa, fb, title=f"Cross-MAC {a_key} vs {b_key}", row_name=a_key, column_name=b_key)
-    files["crossmac_png"] = [str(p) for p in save_figure(fig, folder / "crossmac.png", svg=args.svg)]
-    files["crossmac_json"] = str(workspace.save_record(model.condition, "crossmac", result))
-    return result
+    return result, cross
 
 
 def run(args: argparse.Namespace, console) -> dict:
@@ -142,6 +139,8 @@ def run(args: argparse.Namespace, console) -> dict:
     workspace = Workspace(args.workspace)
     model = _load_with_shapes(workspace, args.pressure)
     console.pressure(model.condition.pressure_pa)
+    # every check that can fail runs before the first file is written
+    other = _load_against(args, workspace, model) if args.against is not None else None
     dofs = parse_dof_selection(args.dofs, model.dofs) if args.dofs else None
     geometry = _read_geometry(args.geometry) if args.geometry else None
     pair = select_coupling_pair(model, min_frequency_hz=args.min_freq, max_gap_hz=args.max_gap, pair=args.pair, dofs=dofs, geometry=geometry)
@@ -166,13 +165,25 @@ def run(args: argparse.Namespace, console) -> dict:
     for text in pair.warnings:
         console.warn(text)
 
+    cross_result, cross = _cross(args, console, model, other, dofs) if other is not None else (None, None)
+
+    title = f"AutoMAC {key}"
+    figures = {"mac": plot_mac(pair.auto_mac, freq, title=title), "mode_shapes": plot_mode_shapes(model, geometry)}
+    if args.bars:
+        figures["mac_bars"] = plot_mac_bars(pair.auto_mac, freq, title=title)
+    if cross is not None:
+        fa, fb = model.natural_frequencies_hz, other.natural_frequencies_hz
+        a_key, b_key = key, other.condition.key
+        figures["crossmac"] = plot_mac(cross.cross_mac, fa, fb, title=f"Cross-MAC {a_key} vs {b_key}", row_name=a_key, column_name=b_key)
+
     folder = workspace.condition_dir(model.condition)
     record = pair.to_record(model.condition.pressure_pa)
     files: dict = {"mac_csv": str(_write_csv(folder / "mac.csv", pair.auto_mac, freq, freq))}
-    files["mac_png"] = [str(p) for p in save_figure(plot_mac(pair.auto_mac, freq, title=f"AutoMAC {key}"), folder / "mac.png", svg=args.svg)]
-    if args.bars:
-        files["mac_bars_png"] = [str(p) for p in save_figure(plot_mac_bars(pair.auto_mac, freq, title=f"AutoMAC {key}"), folder / "mac_bars.png", svg=args.svg)]
-    files["mode_shapes_png"] = [str(p) for p in save_figure(plot_mode_shapes(model, geometry), folder / "mode_shapes.png", svg=args.svg)]
+    if cross is not None:
+        files["crossmac_csv"] = str(_write_csv(folder / "crossmac.csv", cross.cross_mac, fa, fb))
+        files["crossmac_json"] = str(workspace.save_record(model.condition, "crossmac", cross_result))
+    for name, fig in figures.items():
+        files[f"{name}_png"] = [str(p) for p in save_figure(fig, folder / f"{name}.png", svg=args.svg)]
     files["pair_json"] = str(workspace.save_record(model.condition, "pair", record))
 
     result = {
@@ -190,8 +201,8 @@ def run(args: argparse.Namespace, console) -> dict:
         "warnings": list(pair.warnings),
         "files": files,
     }
-    if args.against is not None:
-        result["cross"] = _cross(args, console, workspace, model, dofs, folder, files)
+    if cross_result is not None:
+        result["cross"] = cross_result
     written = sorted(Path(p).name for v in files.values() for p in (v if isinstance(v, list) else [v]))
     console.echo(f"wrote in {folder}: {', '.join(written)}")
     return result
