@@ -522,10 +522,11 @@ def _precise_abscissa(path: Path, frfs: list[dict]) -> None:
 
 
 def _exact_even_axis(freq: np.ndarray) -> bool:
-    """Whether pyuff's 58b header (start and step with 6 digits) holds the axis exactly."""
+    """Whether pyuff's 58b header (start and step with 6 digits) gives back the axis bit for bit."""
     step = (freq[-1] - freq[0]) / (freq.size - 1)
+    # The reader rebuilds the axis as start + arange(n) * step: compare exactly that.
     rebuilt = float(f"{freq[0]:13.5e}") + np.arange(freq.size) * float(f"{step:13.5e}")
-    return bool(np.max(np.abs(rebuilt - freq)) <= 1e-9 * step)
+    return bool(np.array_equal(rebuilt, freq))
 
 
 def write_uff58(
