@@ -25,6 +25,7 @@ COMMANDS: tuple[str, ...] = (
     "synth",
     "fit",
     "mac",
+    "predict_squeal",
     "report",
     "sweep",
     "map",

@@ -37,15 +37,24 @@ def pressure_arg(text: str) -> float:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
-def band_arg(text: str) -> tuple[float, float]:
-    """argparse type: a frequency band ``LOW:HIGH`` in Hz."""
+def _interval(text: str, name: str, form: str) -> tuple[float, float]:
     try:
         low, high = (float(v) for v in text.split(":"))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"band {text!r} must be LOW:HIGH in Hz, e.g. 1000:5200") from None
+        raise argparse.ArgumentTypeError(f"{name} {text!r} must be {form}") from None
     if not 0 <= low < high:
-        raise argparse.ArgumentTypeError(f"band {text!r}: need 0 <= LOW < HIGH")
+        raise argparse.ArgumentTypeError(f"{name} {text!r}: need 0 <= LOW < HIGH")
     return low, high
+
+
+def band_arg(text: str) -> tuple[float, float]:
+    """argparse type: a frequency band ``LOW:HIGH`` in Hz."""
+    return _interval(text, "band", "LOW:HIGH in Hz, e.g. 1000:5200")
+
+
+def mu_range_arg(text: str) -> tuple[float, float]:
+    """argparse type: a friction-coefficient range ``LOW:HIGH`` (dimensionless), e.g. ``0:1``."""
+    return _interval(text, "mu range", "LOW:HIGH, e.g. 0:1")
 
 
 def floats_arg(text: str) -> list[float]:

@@ -130,6 +130,12 @@ def load_parameters(path: str | os.PathLike) -> SquealParameters:
     return parameters_from_mapping(data, path)
 
 
+def parameters_to_mapping(params: SquealParameters) -> dict[str, float]:
+    """The parameters under their file keys (units in the names), e.g. for a JSON record."""
+    values = params.to_dict()
+    return {key: values[field] for key, field in TOML_KEYS.items()}
+
+
 def dump_parameters(params: SquealParameters, description: str | None = None) -> str:
     """TOML text of ``params`` that :func:`load_parameters` reads back exactly.
 
@@ -140,8 +146,7 @@ def dump_parameters(params: SquealParameters, description: str | None = None) ->
         # A TOML basic string: escape backslashes and quotes, keep it on one line.
         text = " ".join(str(description).split()).replace("\\", "\\\\").replace('"', '\\"')
         lines.append(f'description = "{text}"')
-    values = params.to_dict()
     width = max(len(k) for k in TOML_KEYS)
-    for key, field in TOML_KEYS.items():
-        lines.append(f"{key:<{width}} = {values[field]!r:<22} # {_COMMENTS[field]}")
+    for key, value in parameters_to_mapping(params).items():
+        lines.append(f"{key:<{width}} = {value!r:<22} # {_COMMENTS[TOML_KEYS[key]]}")
     return "\n".join(lines) + "\n"

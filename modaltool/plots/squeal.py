@@ -1,0 +1,96 @@
+"""Figures of a squeal prediction: the root locus and the transient at given friction values."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from . import new_figure
+
+_BRANCH_COLOURS = ("#1f77b4", "#d62728")
+
+
+def draw_root_locus(ax_frequency, ax_real, locus, critical=None, mu_marks: Sequence[float] = ()) -> None:
+    """Draw both branches of ``locus`` (a :class:`~modaltool.squeal.cea.RootLocus`) on two axes.
+
+    ``critical`` (a :class:`~modaltool.squeal.cea.CriticalFriction` or None) is marked by a
+    vertical line and a dot at the squeal frequency; ``mu_marks`` (e.g. the measured friction
+    values) by dotted lines.
+    """
+    for branch, colour in zip(range(locus.frequency_hz.shape[1]), _BRANCH_COLOURS):
+        label = f"mode {branch + 1} ({locus.frequency_hz[0, branch]:.0f} Hz at mu = {locus.mu[0]:g})"
+        ax_frequency.plot(locus.mu, locus.frequency_hz[:, branch], color=colour, label=label)
+        ax_real.plot(locus.mu, locus.real_part[:, branch], color=colour, label=label)
+    ax_real.axhline(0.0, color="k", linewidth=0.6)
+    ax_frequency.set_ylabel("frequency Im(lambda)/2pi (Hz)")
+    ax_real.set_ylabel("real part Re(lambda) (1/s)")
+    ax_real.set_xlabel("friction coefficient mu")
+    for mu in mu_marks:
+        for ax in (ax_frequency, ax_real):
+            ax.axvline(mu, color="grey", linestyle=":", linewidth=0.9)
+        ax_real.annotate(f"mu = {mu:g}", (mu, 0.0), xytext=(3, 4), textcoords="offset points", fontsize="small", color="grey")
+    if critical is not None:
+        for ax in (ax_frequency, ax_real):
+            ax.axvline(critical.mu_c, color="k", linestyle="--", linewidth=0.9)
+        ax_frequency.plot([critical.mu_c], [critical.frequency_hz], "ko",
+                          label=f"mu_c = {critical.mu_c:.4f}, {critical.frequency_hz:.1f} Hz")
+        ax_real.plot([critical.mu_c], [0.0], "ko")
+    ax_frequency.legend(fontsize="small", loc="best")
+
+
+def root_locus_figure(locus, critical=None, mu_marks: Sequence[float] = (), title: str = "") -> Figure:
+    """Frequency and real part of both modes vs mu, with mu_c marked (two stacked panels)."""
+    fig = new_figure(7.0, 6.0)
+    ax_frequency, ax_real = fig.subplots(2, 1, sharex=True)
+    draw_root_locus(ax_frequency, ax_real, locus, critical, mu_marks)
+    status = f"mu_c = {critical.mu_c:.4f}" if critical is not None else "stable over the whole range"
+    fig.suptitle(f"{title}: {status}" if title else f"Root locus: {status}")
+    return fig
+
+
+def transient_figure(runs: Sequence[dict], title: str = "") -> Figure:
+    """Time series, spectrum and phase plane of one or more transients (one row per run).
+
+    Parameters
+    ----------
+    runs : sequence of dict
+        Each with ``result`` (a :class:`~modaltool.squeal.transient.TransientResult` of one run),
+        ``mu`` (float), ``verdict`` (str), ``peak_hz`` (float, transient spectrum peak) and
+        ``cea_frequency_hz`` (float or None, marked on the spectrum).
+    """
+    fig = new_figure(12.0, 3.2 * len(runs))
+    axes = np.atleast_2d(fig.subplots(len(runs), 3, squeeze=False))
+    for row, run in zip(axes, runs):
+        r = run["result"]
+        ax_time, ax_spectrum, ax_phase = row
+        ax_time.plot(r.time_s * 1e3, r.x_m * 1e6, label="x", linewidth=0.7)
+        ax_time.plot(r.time_s * 1e3, r.y_m * 1e6, label="y", linewidth=0.7)
+        ax_time.set_xlabel("time (ms)")
+        ax_time.set_ylabel("displacement about equilibrium (um)")
+        ax_time.set_title(f"mu = {run['mu']:g}: {run['verdict']}")
+        ax_time.legend(fontsize="small", loc="upper left")
+        # Display only (Hann window, magnitude in dB); the reported peak comes from the transient module.
+        dt = float(r.time_s[1] - r.time_s[0])
+        window = np.hanning(r.time_s.size)
+        frequency = np.fft.rfftfreq(r.time_s.size, dt)
+        for series, name in ((r.x_m, "x"), (r.y_m, "y")):
+            spectrum = np.abs(np.fft.rfft((series - series.mean()) * window))
+            ax_spectrum.plot(frequency, 20 * np.log10(spectrum / spectrum.max() + 1e-12), label=name, linewidth=0.7)
+        ax_spectrum.axvline(run["peak_hz"], color="k", linestyle="--", linewidth=0.8, label=f"peak {run['peak_hz']:.0f} Hz")
+        if run.get("cea_frequency_hz") is not None:
+            ax_spectrum.axvline(run["cea_frequency_hz"], color="grey", linestyle=":", linewidth=1.0,
+                                label=f"CEA {run['cea_frequency_hz']:.0f} Hz")
+        ax_spectrum.set_xlim(0, min(frequency[-1], 5000.0))
+        ax_spectrum.set_ylim(-80, 3)
+        ax_spectrum.set_xlabel("frequency (Hz)")
+        ax_spectrum.set_ylabel("magnitude (dB re peak)")
+        ax_spectrum.legend(fontsize="small", loc="upper right")
+        ax_phase.plot(r.x_m * 1e6, r.vx_m_per_s * 1e3, linewidth=0.5)
+        ax_phase.set_xlabel("x (um)")
+        ax_phase.set_ylabel("x' (mm/s)")
+        ax_phase.set_title("phase plane (x)")
+    if title:
+        fig.suptitle(title)
+    return fig
