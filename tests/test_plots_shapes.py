@@ -55,6 +55,17 @@ class TestRingShapes:
         assert radius[0] == pytest.approx(1 + DEFORMATION_SCALE, rel=1e-9)
         assert f"order {order}" in ax.get_title()
 
+    def test_second_diametral_nodes_90_degrees_apart(self):
+        (line,) = line_by_label(plot_mode_shapes(drum_model(orders=(2,))).axes[0], "deformed")
+        x, y = line.get_xdata(), line.get_ydata()
+        u = np.hypot(x, y) - 1.0
+        angle = np.degrees(np.mod(np.arctan2(y, x), 2 * np.pi))
+        off_node = np.abs(u) > 1e-12  # the 0.5 deg outline may hit a node exactly
+        u, angle = u[off_node], angle[off_node]
+        k = np.flatnonzero(np.sign(u[:-1]) != np.sign(u[1:]))
+        nodes = angle[k] + (angle[k + 1] - angle[k]) * u[k] / (u[k] - u[k + 1])  # linear zero crossing
+        np.testing.assert_allclose(nodes, [45.0, 135.0, 225.0, 315.0], atol=0.1)
+
     def test_grid_titles_and_measured_points(self):
         fig = plot_mode_shapes(drum_model())
         assert len(fig.axes) == 3
