@@ -44,6 +44,7 @@ from typing import Sequence
 import numpy as np
 import scipy.linalg
 import scipy.signal
+from threadpoolctl import threadpool_limits
 
 from ..errors import DimensionError, IdentificationError, ParameterError
 from ..frf import FRFSet
@@ -279,7 +280,7 @@ def _reduced_normal_equations(h: np.ndarray, v: np.ndarray, theta: np.ndarray, n
         x = scipy.linalg.solve_triangular(chol[0], s.transpose(1, 0, 2).reshape(n + 1, -1), lower=True)
         x = x.reshape(n + 1, n_out, -1)  # (n+1, n_out, cols)
     else:
-        x = np.stack([scipy.linalg.solve_triangular(c, so, lower=True) for c, so in zip(chol, s)], axis=1)
+        x = scipy.linalg.solve_triangular(chol, s, lower=True).transpose(1, 0, 2)  # batched over outputs
     eliminated = np.zeros_like(t)
     for i in range(n + 1):
         eliminated += x[i].T @ x[i]
@@ -380,11 +381,14 @@ def plscf(
     theta = 2 * np.pi * frf.frequency_hz[keep] * dt
     wanted = set(order_list.tolist())
     poles, participation = [], []
-    for order, m in _reduced_normal_equations(h, v, theta, n):
-        if order in wanted:
-            p, l = _poles_of(m, order, n_ref, dt)
-            poles.append(p)
-            participation.append(l)
+    # many small dense problems: BLAS threads only add contention (10x slower measured with two
+    # OpenBLAS threads on a shared 2-core machine), so the whole estimate runs on one
+    with threadpool_limits(limits=1, user_api="blas"):
+        for order, m in _reduced_normal_equations(h, v, theta, n):
+            if order in wanted:
+                p, l = _poles_of(m, order, n_ref, dt)
+                poles.append(p)
+                participation.append(l)
     return PolesByOrder(
         orders=order_list,
         poles=tuple(poles),
