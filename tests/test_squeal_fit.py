@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from modaltool.errors import ParameterError
-from modaltool.squeal.cea import critical_friction, modes, undamped_natural_frequencies_hz
+from modaltool.squeal.cea import critical_friction, eigenvalues, modes, undamped_natural_frequencies_hz
 from modaltool.squeal.fit import exact_solutions, fit_to_pair
 from modaltool.squeal.model import TEOH2013
 
@@ -69,6 +69,15 @@ class TestMeasuredPair:
         assert cf.mu_c == pytest.approx(0.4846, abs=1e-4)
         assert cf.frequency_hz == pytest.approx(2175.5, abs=0.1)
         assert 1904.0 < cf.frequency_hz < 2414.0
+
+    def test_all_exact_solutions_share_the_root_locus(self, fit):
+        # Friction only changes k12 k21 in the characteristic polynomial, independent of the fit.
+        a, b = (s.params for s in fit.valid_solutions)
+        mu = np.linspace(0.0, 1.0, 21)
+        assert np.allclose(np.sort_complex(eigenvalues(a, mu)), np.sort_complex(eigenvalues(b, mu)), rtol=1e-9)
+        assert critical_friction(a).mu_c == pytest.approx(critical_friction(b).mu_c, rel=1e-9)
+        # ... but not the mode shapes: the x/y roles are swapped.
+        assert a.k1 != pytest.approx(b.k1, rel=1e-3)
 
     def test_order_of_pair_does_not_matter(self, fit):
         swapped = fit_to_pair(2414.0, 0.0474, 1904.0, 0.0608, TEOH2013)

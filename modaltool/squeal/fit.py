@@ -20,6 +20,11 @@ so every exact solution is found (no multi-start search can miss one): each real
 ``w > 0`` gives two solutions ``u = +-sqrt(w)``, mirror images that swap the x and y roles.
 A solution is physically valid when ``k1, k2, c1, c2 > 0``. When none is, a bounded
 least-squares fit (log parameters, several starts) returns the best compromise, flagged.
+
+Friction enters the characteristic polynomial only through ``k12 k21`` in ``p0``, which does not
+depend on k1, k2, c1, c2: every exact solution therefore has the SAME eigenvalues at every mu
+(same root locus, mu_c and squeal frequency). The solutions differ in their mode shapes (which
+coordinate moves most in which mode), hence in the non-linear transient.
 """
 
 from __future__ import annotations
@@ -271,10 +276,12 @@ def fit_to_pair(f1_hz: float, zeta1: float, f2_hz: float, zeta2: float, base: Sq
         if n == 1:
             reason = "the only physically valid exact solution (k1, k2, c1, c2 > 0)"
         elif same_axis:
-            reason = (f"of {n} valid exact solutions, its lower mode is along {base_axis} as in the base model, "
-                      f"and it is the closest to the base (RMS log ratio {kept_solution.distance_to_base:.3f})")
+            reason = (f"of {n} valid exact solutions (same eigenvalues at every mu, other mode shapes), its lower mode "
+                      f"is along {base_axis} as in the base model, and it is the closest to the base "
+                      f"(RMS log ratio {kept_solution.distance_to_base:.3f})")
         else:
-            reason = f"of {n} valid exact solutions, the closest to the base (RMS log ratio {kept_solution.distance_to_base:.3f})"
+            reason = (f"of {n} valid exact solutions (same eigenvalues at every mu, other mode shapes), "
+                      f"the closest to the base (RMS log ratio {kept_solution.distance_to_base:.3f})")
         solutions = tuple(valid + invalid)
         return PairFit(params=kept_solution.params, kept=solutions.index(kept_solution), reason=reason,
                        solutions=solutions, exact=True, **target)
