@@ -168,10 +168,11 @@ def lsfd(frf: FRFSet, poles: np.ndarray, band_hz: tuple[float, float] | None = N
             "two poles coincide or the band holds too few lines"
         )
     n_out, n_ref, n_f = data.frf.shape
-    h = data.frf.reshape(n_out * n_ref, n_f).T  # (n_f, n_frf)
-    y = np.vstack([h.real, h.imag])
-    x = scipy.linalg.solve_triangular(r, q.T @ y, check_finite=False) / scale[:, None]  # (n_unknowns, n_frf)
-    synthesized = (b @ x).T.reshape(n_out, n_ref, n_f)
+    h = data.frf.reshape(n_out * n_ref, n_f)  # (n_frf, n_f), a view
+    # Q^T [Re h; Im h] without stacking the data: the real and imaginary halves of Q separately.
+    qty = (h.real @ q[:n_f] + h.imag @ q[n_f:]).T
+    x = scipy.linalg.solve_triangular(r, qty, check_finite=False) / scale[:, None]  # (n_unknowns, n_frf)
+    synthesized = (x.T @ b.T).reshape(n_out, n_ref, n_f)
     m = p.size
     coef = x[0 : 2 * m : 2] + 1j * x[1 : 2 * m : 2]  # (n_modes, n_frf)
     residues = coef.T.reshape(n_out, n_ref, m)

@@ -123,22 +123,27 @@ def fit_quality(measured: np.ndarray, synthesized: np.ndarray) -> FitQuality:
     s = np.asarray(synthesized, dtype=complex)
     if m.shape != s.shape or m.ndim != 3:
         raise DimensionError(f"measured {m.shape} and synthesized {s.shape} FRFs must have the same 3-D shape")
-    pm = np.sum(np.abs(m) ** 2, axis=2)
-    ps = np.sum(np.abs(s) ** 2, axis=2)
+    # Sums along frequency on the real/imaginary views: no complex temporaries (large FRF sets).
+    mr, mi, sr, si = m.real, m.imag, s.real, s.imag
+    pm = np.einsum("ijk,ijk->ij", mr, mr) + np.einsum("ijk,ijk->ij", mi, mi)
+    ps = np.einsum("ijk,ijk->ij", sr, sr) + np.einsum("ijk,ijk->ij", si, si)
     if np.any(pm == 0):
         i, j = (int(v[0]) for v in np.nonzero(pm == 0))
         raise DimensionError(f"measured FRF (output {i}, reference {j}) is zero on every line: fit quality undefined")
-    cross = np.abs(np.sum(np.conj(m) * s, axis=2)) ** 2
+    cross = (np.einsum("ijk,ijk->ij", mr, sr) + np.einsum("ijk,ijk->ij", mi, si)) + 1j * (
+        np.einsum("ijk,ijk->ij", mr, si) - np.einsum("ijk,ijk->ij", mi, sr)
+    )
     with np.errstate(invalid="ignore", divide="ignore"):
-        corr = np.where(ps > 0, cross / (pm * ps), 0.0)
-    err = np.sqrt(np.sum(np.abs(m - s) ** 2, axis=2) / pm)
+        corr = np.where(ps > 0, np.abs(cross) ** 2 / (pm * ps), 0.0)
+    d = m - s  # direct, not |m|^2 + |s|^2 - 2 Re(m^H s): that cancels for good fits
+    diff = np.einsum("ijk,ijk->ij", d.real, d.real) + np.einsum("ijk,ijk->ij", d.imag, d.imag)
     total_s = ps.sum()
-    overall = float(np.abs(np.vdot(m, s)) ** 2 / (pm.sum() * total_s)) if total_s > 0 else 0.0
+    overall = float(np.abs(cross.sum()) ** 2 / (pm.sum() * total_s)) if total_s > 0 else 0.0
     return FitQuality(
         correlation=np.clip(corr, 0.0, 1.0),
-        relative_error=err,
+        relative_error=np.sqrt(diff / pm),
         overall_correlation=min(overall, 1.0),
-        overall_relative_error=float(np.sqrt(np.sum(np.abs(m - s) ** 2) / pm.sum())),
+        overall_relative_error=float(np.sqrt(diff.sum() / pm.sum())),
     )
 
 
