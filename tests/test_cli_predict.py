@@ -186,3 +186,22 @@ class TestErrors:
         assert code == 2 and "never overwrites an input file" in err
         assert source.read_text() == 'preset = "teoh2013"\n'
         assert sorted(f.name for f in folder.iterdir()) == ["params.toml"]
+
+
+@pytest.mark.slow
+def test_full_chain_on_fixture(capsys, workspace):
+    """fit -> mac -> predict-squeal on the 0.6 MPa fixture, as a user types it."""
+    from conftest import FIXTURES
+
+    ws = ["--workspace", str(workspace), "--quiet"]
+    assert main(["fit", str(FIXTURES / "drum_0.6MPa_2ref.uff"), *ws]) == 0
+    assert main(["mac", "--pressure", "0.6MPa", *ws]) == 0
+    capsys.readouterr()
+    code, out, err = run(capsys, "--pressure", "87psi", *ws, *QUICK)
+    assert code == 0, err
+    # The identified pair is the campaign's (1904 Hz, 6.08 %; 2414 Hz, 4.74 %) to ~1e-8, so the
+    # fit reproduces it and the prediction equals the one from the exact pair.
+    assert np.allclose(out["pair"]["mode_frequencies_hz"], [1904.0, 2414.0], rtol=1e-6)
+    assert_reproduces_pair(out["parameters"])
+    assert out["critical_friction"]["mu_c"] == pytest.approx(0.4846, abs=1e-4)
+    assert out["at_mu"][0]["squeals"]
