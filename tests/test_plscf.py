@@ -97,7 +97,7 @@ class TestReducedNormalEquations:
         c = rng.standard_normal((3, 301)) + 1j * rng.standard_normal((3, 301))
         lags = np.arange(-25, 26)
         direct = c @ np.exp(1j * np.outer(theta, lags))
-        fast = plscf_module._lag_sums(c, theta, 25, negative=True)
+        fast = plscf_module._lag_sums(c, theta, 25)
         assert np.max(np.abs(fast - direct)) <= 1e-11 * np.max(np.abs(direct))
 
     def test_dependent_numerator_functions_are_skipped_not_failed(self):

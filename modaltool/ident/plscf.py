@@ -108,8 +108,8 @@ def min_lines(order: int, n_outputs: int, n_references: int) -> int:
     return int(np.ceil((order + 1) * (n_outputs + n_references) / n_outputs)) + 1
 
 
-def _lag_sums(values: np.ndarray, theta: np.ndarray, max_lag: int, negative: bool) -> np.ndarray:
-    """``sum_k values[..., k] exp(j m theta_k)`` for every lag ``m``.
+def _lag_sums(values: np.ndarray, theta: np.ndarray, max_lag: int) -> np.ndarray:
+    """``sum_k values[..., k] exp(j m theta_k)`` for every lag ``m = -max_lag..max_lag``.
 
     Parameters
     ----------
@@ -117,14 +117,12 @@ def _lag_sums(values: np.ndarray, theta: np.ndarray, max_lag: int, negative: boo
     theta : ndarray of float, shape (n_lines,)
         ``omega_k dt``, radians.
     max_lag : int
-    negative : bool
-        Lags ``-max_lag..max_lag`` when True, ``0..max_lag`` otherwise.
 
     Returns
     -------
     ndarray of complex, shape (..., n_lags), lag ascending.
     """
-    first = -max_lag if negative else 0
+    first = -max_lag
     lags = np.arange(first, max_lag + 1)
     step = np.diff(theta)
     if np.allclose(step, step[0], rtol=1e-9, atol=0):
@@ -267,12 +265,12 @@ def _reduced_normal_equations(h: np.ndarray, v: np.ndarray, theta: np.ndarray, n
     lag = _toeplitz_index(n)
     vh = v[:, None, :] * h
     # R_o[i, j] = Re sum_k v_ok Omega_k^(j - i)  (one R for all outputs unless weights differ)
-    r = _lag_sums(v.astype(complex), theta, n, negative=True).real[:, lag]  # (1|n_out, n+1, n+1)
+    r = _lag_sums(v.astype(complex), theta, n).real[:, lag]  # (1|n_out, n+1, n+1)
     # S_o[i, j nr + r] = -Re sum_k v_ok H_okr Omega_k^(j - i)
-    s = -_lag_sums(vh, theta, n, negative=True).real[:, :, lag]  # (n_out, nr, n+1, n+1)
+    s = -_lag_sums(vh, theta, n).real[:, :, lag]  # (n_out, nr, n+1, n+1)
     s = s.transpose(0, 2, 3, 1).reshape(n_out, n + 1, (n + 1) * n_ref)
     # T[i nr + r, j nr + s] = Re sum_o sum_k v_ok conj(H_okr) H_oks Omega_k^(j - i), summed over o first
-    t = _lag_sums(np.einsum("ork,osk->rsk", vh.conj(), h), theta, n, negative=True).real[:, :, lag]
+    t = _lag_sums(np.einsum("ork,osk->rsk", vh.conj(), h), theta, n).real[:, :, lag]
     t = t.transpose(2, 0, 3, 1).reshape((n + 1) * n_ref, (n + 1) * n_ref)
     chol, kept = _nested_cholesky(r)
     s = np.where(kept[:, :, None], s, 0.0)
