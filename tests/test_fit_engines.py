@@ -157,13 +157,25 @@ class TestSdypyEngine:
         assert sdypy_fit.quality.overall_correlation > 0.999
         assert sdypy_fit.synthesized.reference_dofs == default.synthesized.reference_dofs
 
+    def test_released_doublets_are_refused_not_merged(self):
+        # sdypy's scalar LSCF resolves no doublet (1-2 Hz splits) from either column: every column
+        # gives both partners the same pole. The engine refuses instead of reporting one pole
+        # twice; one target per doublet agrees with the default engine within 0.1 %.
+        frf, _ = build("0MPa", n_references=2)
+        default = fit_modes(frf, FitOptions(band_hz=BAND, max_order=40)).modal_model
+        with pytest.raises(IdentificationError, match=r"target 1190 Hz in any reference column \(column 1\+X: the same pole as the target\(s\) 1191 Hz"):
+            fit_modes(frf, FitOptions(band_hz=BAND, max_order=40, engine="sdypy-ema"))
+        cos = default.natural_frequencies_hz[0::2]
+        other = fit_modes(frf, FitOptions(band_hz=BAND, max_order=40, engine="sdypy-ema", freqs_hz=tuple(cos))).modal_model
+        assert np.max(np.abs(other.natural_frequencies_hz / cos - 1)) < 1e-3
+
     def test_given_targets_and_bad_picks(self, clean_fit):
         frf, _ = clean_fit
         model = fit_modes(frf, FitOptions(band_hz=BAND, engine="sdypy-ema", freqs_hz=(1904.0, 2414.0))).modal_model
         assert np.allclose(model.natural_frequencies_hz, [1904.0, 2414.0], rtol=1e-3)
-        with pytest.raises(IdentificationError, match="several targets"):
+        with pytest.raises(IdentificationError, match=r"target 3802 Hz in any reference column .*same pole as the target\(s\) 3803 Hz"):
             fit_modes(frf, FitOptions(band_hz=BAND, engine="sdypy-ema", freqs_hz=(3802.0, 3803.0)))
-        with pytest.raises(IdentificationError, match="sdypy-EMA (picked|found no stable pole)"):
-            fit_modes(frf, FitOptions(band_hz=BAND, engine="sdypy-ema", freqs_hz=(3350.0,)))
+        with pytest.raises(IdentificationError, match=r"no usable pole for the target 4400 Hz .*(picked|no stable pole)"):
+            fit_modes(frf, FitOptions(band_hz=BAND, engine="sdypy-ema", freqs_hz=(4400.0,)))
         with pytest.raises(ParameterError, match="order is a plscf option"):
             FitOptions(engine="sdypy-ema", order=10)

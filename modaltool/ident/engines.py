@@ -10,15 +10,17 @@ Engines
 ``"sdypy-ema"``
     sdypy-EMA's scalar LSCF, stabilization and ``select_closest_poles``, then its LSFD
     (``get_constants``), through the same :class:`FitResult`, so a user can cross-check with a
-    known library. sdypy-EMA is single reference: its poles come from the one reference column
-    with the most energy in the band; its LSFD is then run on every reference column with those
-    poles. Its selection needs target frequencies: ``freqs_hz`` when given, otherwise the
-    frequencies of the pLSCF automatic selection (so the two engines pick the same modes and
-    differ only in the estimates). sdypy's picks are checked: a NaN/zero pole, one pole given
-    to two targets, or a pole more than 2 % away from its target raise
-    :class:`~modaltool.errors.IdentificationError` instead of being passed on. Its LSCF runs
-    under a one-thread BLAS limit (threadpoolctl): on a shared 2-core machine it is 10-15x
-    faster than with two BLAS threads.
+    known library. sdypy-EMA is single reference, so its LSCF and ``select_closest_poles`` run
+    on each reference column; its selection needs target frequencies: ``freqs_hz`` when given,
+    otherwise the frequencies of the pLSCF automatic selection (so the two engines pick the same
+    modes and differ only in the estimates). A column's pick is unusable when it is NaN/zero,
+    more than 2 % from its target, or the same pole as another target's (a doublet the column
+    cannot resolve, e.g. a mode with a node at that sensor); each mode takes the pole nearest its
+    target among the columns that resolve it, and a target no column resolves raises
+    :class:`~modaltool.errors.IdentificationError` instead of passing a bad pole on. sdypy's
+    LSFD (``sdypy.EMA.EMA.LSFD``, what ``Model.get_constants`` calls) then fits all FRFs with
+    those poles in one call. sdypy runs under a one-thread BLAS limit (threadpoolctl): on a
+    shared 2-core machine its LSCF is 10-15x faster than with two BLAS threads.
 
 Orientation
 -----------
@@ -237,76 +239,83 @@ def _one_blas_thread():
         yield
 
 
+def _sdypy_column_picks(model, targets: np.ndarray) -> tuple[np.ndarray, list[str | None]]:
+    """sdypy's pick for each target in one column, and why each is unusable (``None``: usable)."""
+    index = np.asarray(model.pole_ind, dtype=int)
+    poles = np.array([model.all_poles[i][k] for i, k in index])
+    picked_hz = np.asarray(model.nat_freq, dtype=float)
+    reasons: list[str | None] = []
+    for r, target in enumerate(targets):
+        shared = [float(targets[s]) for s in range(targets.size) if s != r and tuple(index[s]) == tuple(index[r])]
+        if not np.isfinite(poles[r]) or not np.isfinite(picked_hz[r]) or picked_hz[r] <= 0:
+            reasons.append(f"no stable pole (sdypy returned {poles[r]})")
+        elif abs(picked_hz[r] - target) > SDYPY_TARGET_TOLERANCE * target:
+            reasons.append(f"picked {picked_hz[r]:.2f} Hz, more than {100 * SDYPY_TARGET_TOLERANCE:g} % away")
+        elif shared:
+            reasons.append(f"the same pole as the target(s) {', '.join(f'{s:g}' for s in shared)} Hz")
+        else:
+            reasons.append(None)
+    return np.where(poles.imag < 0, poles.conj(), poles), reasons
+
+
 def _sdypy_fit(data: FRFSet, band: tuple[float, float], targets: np.ndarray, options: FitOptions) -> LSFDResult:
-    """Poles by sdypy-EMA's LSCF on the strongest reference column, residues by its LSFD on all."""
+    """Poles by sdypy-EMA's LSCF per reference column, residues by its LSFD on all FRFs."""
     from sdypy import EMA
+    from sdypy.EMA.EMA import LSFD
 
     f = data.frequency_hz
     lo, hi = band
     # sdypy's LSCF is garbage with lower = 0 Hz: start at least one line above 0.
     lower = max(lo, float(f[f > 0][0]))
-    # sdypy cuts the axis before the line closest to `upper`: ask for the next line to keep `hi`.
+    # sdypy's Model drops the line closest to `upper` and above: ask for the next line to keep `hi`.
     above = f[f > hi]
     upper = float(above[0]) if above.size else hi
-    in_band = (f >= lo) & (f <= hi)
-    energy = np.sum(np.abs(data.frf[:, :, in_band]) ** 2, axis=(0, 2))
-    strongest = int(np.argmax(energy))
     form = data.frf_type.name.lower()
-
-    def model(column: int):
-        return EMA.Model(
-            frf=np.array(data.frf[:, column, :]), freq=np.array(f), lower=lower, upper=upper,
+    picks = []
+    for j in range(data.n_references):
+        model = EMA.Model(
+            frf=np.array(data.frf[:, j, :]), freq=np.array(f), lower=lower, upper=upper,
             pol_order_high=int(options.max_order), frf_form=form,
         )
-
-    pole_model = model(strongest)
-    # sdypy draws tqdm bars on stderr inside its stabilization: keep the library silent.
-    with _one_blas_thread(), contextlib.redirect_stderr(io.StringIO()):
-        pole_model.get_poles(method="lscf", show_progress=False)
-        pole_model.select_closest_poles(list(targets))
-    index = np.asarray(pole_model.pole_ind, dtype=int)
-    picked = np.array([pole_model.all_poles[i][k] for i, k in index])
-    picked_hz = np.asarray(pole_model.nat_freq, dtype=float)
-    for target, pole, hz in zip(targets, picked, picked_hz):
-        if not np.isfinite(pole) or not np.isfinite(hz) or hz <= 0:
-            raise IdentificationError(f"sdypy-EMA found no stable pole near {target:g} Hz (it returned {pole})")
-        if abs(hz - target) > SDYPY_TARGET_TOLERANCE * target:
-            raise IdentificationError(
-                f"sdypy-EMA picked {hz:.2f} Hz for the target {target:g} Hz (more than "
-                f"{100 * SDYPY_TARGET_TOLERANCE:g} % away): no stable sdypy pole there"
-            )
-    pairs = [tuple(i) for i in index.tolist()]
-    if len(set(pairs)) != len(pairs):
-        dup = [float(t) for t, p in zip(targets, pairs) if pairs.count(p) > 1]
+        # sdypy draws tqdm bars on stderr inside its stabilization: keep the library silent.
+        with _one_blas_thread(), contextlib.redirect_stderr(io.StringIO()):
+            model.get_poles(method="lscf", show_progress=False)
+            model.select_closest_poles(list(targets))
+        picks.append(_sdypy_column_picks(model, targets))
+    poles = np.empty(targets.size, dtype=complex)
+    for r, target in enumerate(targets):
+        usable = [j for j in range(data.n_references) if picks[j][1][r] is None]
+        if not usable:
+            why = "; ".join(f"column {data.reference_dofs[j]}: {picks[j][1][r]}" for j in range(data.n_references))
+            raise IdentificationError(f"sdypy-EMA found no usable pole for the target {target:g} Hz in any reference column ({why})")
+        # Of the columns that resolve this mode, the one whose pole is nearest the target.
+        best = min(usable, key=lambda j: abs(abs(picks[j][0][r]) / (2 * np.pi) - target))
+        poles[r] = picks[best][0][r]
+    close = np.abs(poles[:, None] - poles[None, :]) <= 1e-9 * np.abs(poles)[:, None]
+    if np.count_nonzero(close) > poles.size:
+        dup = [float(targets[r]) for r in range(targets.size) if close[r].sum() > 1]
         raise IdentificationError(f"sdypy-EMA gave one pole to several targets {dup} Hz; the modes are not resolved")
-    poles = np.where(picked.imag < 0, picked.conj(), picked)
+    keep = (f >= lower) & (f <= hi)
     n_out, n_ref, _ = data.frf.shape
-    residues = np.empty((n_out, n_ref, poles.size), dtype=complex)
-    lower_res = np.zeros((n_out, n_ref), dtype=complex)
-    upper_res = np.zeros((n_out, n_ref), dtype=complex)
-    for j in range(n_ref):  # sdypy's LSFD is per reference column
-        m = pole_model if j == strongest else model(j)
-        with _one_blas_thread():
-            # sdypy's fit excludes the line at f_upper; asking beyond its axis only warns and clamps.
-            m.get_constants(
-                whose_poles=pole_model, f_lower=lower, f_upper=min(upper, float(m.freq[-1])),
-                upper_r=options.residuals, lower_r=options.residuals,
-            )
-        residues[:, j, :] = m.A
-        lower_res[:, j] = m.LR
-        upper_res[:, j] = m.UR
+    rows = data.frf[:, :, keep].reshape(n_out * n_ref, -1)  # sdypy's LSFD is per row: all FRFs at once
+    with _one_blas_thread():
+        a, _, lr, ur = LSFD(poles, np.array(rows), f[keep], options.residuals, options.residuals, 0, int(keep.sum()), form)
+    residues = np.asarray(a).reshape(n_out, n_ref, poles.size)
+    lower_res = np.asarray(lr).reshape(n_out, n_ref)
+    upper_res = np.asarray(ur).reshape(n_out, n_ref)
     return _sdypy_result(data, band, poles, residues, lower_res, upper_res, options.residuals)
 
 
 def _sdypy_result(data, band, poles, residues, lower_res, upper_res, residuals: bool) -> LSFDResult:
     sub = data.band(*band)
-    synthesized = evaluate(sub.frequency_hz, poles, residues, lower_res if residuals else None, upper_res if residuals else None, sub.frf_type)
+    low, up = (lower_res, upper_res) if residuals else (None, None)
+    synthesized = evaluate(sub.frequency_hz, poles, residues, low, up, sub.frf_type)
     return LSFDResult(
         frequency_hz=sub.frequency_hz,
         poles=poles,
         residues=residues,
-        lower_residuals=lower_res if residuals else None,
-        upper_residuals=upper_res if residuals else None,
+        lower_residuals=low,
+        upper_residuals=up,
         synthesized=synthesized,
         quality=fit_quality(sub.frf, synthesized),
         frf_type=sub.frf_type,
