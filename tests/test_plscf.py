@@ -164,6 +164,22 @@ class TestPoles:
             hit = np.argmin(np.abs(f - f0))
             assert abs(f[hit] - f0) <= 1e-3 * f0 and abs(z[hit] - z0) <= 0.1 * z0, (f0, f[hit], z[hit])
 
+    def test_narrow_band_at_high_order(self):
+        # 2500-5200 Hz at order 60: the numerator basis is numerically dependent on the band
+        # (plain Cholesky of R fails); the nested factor drops the dependent half and the poles
+        # stay right
+        frf = drum_set(modes=APPLIED[2:], n_outputs=12)
+        band = (2500.0, 5200.0)
+        theta = np.pi * frf.frequency_hz[frf.frequency_hz >= band[0]] / band[1]
+        r = plscf_module._lag_sums(np.ones((1, theta.size), complex), theta, 60).real[:, plscf_module._toeplitz_index(60)]
+        with pytest.raises(np.linalg.LinAlgError):
+            np.linalg.cholesky(r[0])
+        assert plscf_module._nested_cholesky(r)[1].sum() < 40
+        f, z = physical(plscf(frf, 60, band_hz=band, orders=[60]).at_order(60)[0], band)
+        for f0, z0 in APPLIED[4:]:
+            hit = np.argmin(np.abs(f - f0))
+            assert abs(f[hit] - f0) <= 1e-4 * f0 and abs(z[hit] - z0) <= 1e-2 * z0, (f0, f[hit], z[hit])
+
     def test_orders_subset_gives_the_same_poles_as_all_orders(self):
         frf = drum_set(modes=APPLIED[1:4], n_outputs=6, step_hz=4.0)
         every = plscf(frf, 16)
