@@ -13,7 +13,10 @@ import pytest
 
 from modaltool.campaign import build, campaign_modes
 from modaltool.errors import IdentificationError, ParameterError
-from modaltool.ident.engines import FitOptions, fit_modes, polyreference_orientation
+from types import SimpleNamespace
+
+from modaltool.ident.engines import FitOptions, _without_duplicates, fit_modes, polyreference_orientation
+from modaltool.modes import poles_from_modal
 from modaltool.mac import mac
 
 BAND = (1000.0, 5200.0)
@@ -120,6 +123,17 @@ class TestPLSCFEngine:
         assert model.n_modes == 3
         assert np.max(np.abs(model.natural_frequencies_hz / fn[0::2] - 1)) < 1e-4
         assert np.diag(mac(model.mode_shapes, shapes[:, 0::2])).min() > 0.999
+
+    def test_repeated_clusters_of_one_pole_are_dropped(self):
+        # Two clusters of one 2829.8 Hz pole (seen on a 120 x 3 set at order 100: 0.14 rad/s apart,
+        # |Re| = 252 rad/s) must not both reach LSFD; a genuine close pair 0.4 % apart stays.
+        pair = poles_from_modal([1896.0, 1903.6], [0.01, 0.012])
+        one = np.array([-252.535 + 17778.380j, -252.483 + 17778.509j])
+        selection = SimpleNamespace(poles=np.r_[pair, one], support=np.array([40, 38, 34, 49]))
+        kept, dropped = _without_duplicates(selection)
+        assert np.array_equal(kept, np.r_[pair, one[1]])  # the better-supported cluster stays
+        assert len(dropped) == 1 and dropped[0]["reason"] == "duplicate"
+        assert dropped[0]["frequency_hz"] == pytest.approx(2829.80, abs=0.01)
 
     def test_errors(self, clean_fit):
         frf, _ = clean_fit

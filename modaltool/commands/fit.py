@@ -95,7 +95,8 @@ def run(args: argparse.Namespace, console) -> dict:
     result = fit_modes(frf, options)
     model = result.modal_model
     for item in result.rejected:
-        console.warn(f"dropped {item['frequency_hz']:.2f} Hz: MPC {item['mpc']:.3f} below --min-mpc {options.min_mpc}")
+        why = "a repeat of the same pole" if item["reason"] == "duplicate" else f"MPC {item['mpc']:.3f} below --min-mpc {options.min_mpc}"
+        console.warn(f"dropped {item['frequency_hz']:.2f} Hz: {why}")
 
     rows = []
     for row, corr in zip(model.table(), result.mode_correlation):

@@ -161,7 +161,9 @@ class FitResult:
     selection : SelectedPoles or None
         The pLSCF selection (plscf engine, or the targets of the sdypy engine).
     rejected : tuple of dict
-        Selected modes dropped by ``min_mpc``: ``frequency_hz``, ``damping_ratio``, ``mpc``.
+        Selected poles not reported: ``frequency_hz``, ``damping_ratio``, ``mpc`` (or None) and
+        ``reason``: ``"mpc"`` (below ``min_mpc``) or ``"duplicate"`` (a second cluster of the
+        same pole, see ``DUPLICATE_POLE_FRACTION``).
     transposed : bool
         Whether the input was transposed for the fit.
     band_hz : (float, float)
@@ -225,6 +227,34 @@ def _plscf_poles(data: FRFSet, band: tuple[float, float], options: FitOptions, t
     if len(selection.poles) == 0:
         raise IdentificationError(f"{hint}: widen the band, raise the order or give target frequencies")
     return diagram, selection
+
+
+#: Two selected poles closer than this fraction of their decay rate |Re lambda| are one mode.
+DUPLICATE_POLE_FRACTION = 0.05
+
+
+def _without_duplicates(selection: SelectedPoles) -> tuple[np.ndarray, tuple[dict, ...]]:
+    """The selected poles with repeats of one mode removed (the better-supported one is kept).
+
+    Poles closer than 5 % of their half-power half-width (``|Re lambda|``) cannot be two modes
+    that any estimator separates from data; two clusters of the same physical pole (seen in
+    long stabilization diagrams) would otherwise make LSFD split one residue between them.
+    """
+    poles = np.asarray(selection.poles, dtype=complex)
+    support = np.asarray(selection.support, dtype=float)
+    keep = np.ones(poles.size, dtype=bool)
+    for r in np.argsort(-support, kind="stable"):
+        if not keep[r]:
+            continue
+        near = np.abs(poles - poles[r]) < DUPLICATE_POLE_FRACTION * np.abs(poles[r].real)
+        near[r] = False
+        keep &= ~near
+    freq_hz, zeta = modal_from_poles(poles)
+    dropped = tuple(
+        {"frequency_hz": float(freq_hz[r]), "damping_ratio": float(zeta[r]), "mpc": None, "reason": "duplicate"}
+        for r in np.flatnonzero(~keep)
+    )
+    return poles[keep], dropped
 
 
 @contextlib.contextmanager
@@ -351,8 +381,9 @@ def fit_modes(frf: FRFSet, options: FitOptions | None = None) -> FitResult:
     diagram = selection = None
     if options.engine == "plscf" or options.freqs_hz is None:
         diagram, selection = _plscf_poles(data, band, options, timings)
+    rejected: tuple[dict, ...] = ()
     if options.engine == "plscf":
-        candidates = np.asarray(selection.poles, dtype=complex)
+        candidates, rejected = _without_duplicates(selection)
     else:
         candidates = np.sort(np.asarray(options.freqs_hz if options.freqs_hz is not None else selection.frequency_hz, float))
 
@@ -368,18 +399,17 @@ def fit_modes(frf: FRFSet, options: FitOptions | None = None) -> FitResult:
     fit = estimate(candidates)
     shapes = mode_shapes(fit.residues, real_modes=options.real_modes)
     model_mpc = mpc(shapes.shapes)
-    rejected: tuple[dict, ...] = ()
     if options.min_mpc is not None and np.any(model_mpc < options.min_mpc):
         keep = model_mpc >= options.min_mpc
         freq_hz, zeta = modal_from_poles(fit.poles)
-        rejected = tuple(
-            {"frequency_hz": float(freq_hz[r]), "damping_ratio": float(zeta[r]), "mpc": float(model_mpc[r])}
+        rejected += tuple(
+            {"frequency_hz": float(freq_hz[r]), "damping_ratio": float(zeta[r]), "mpc": float(model_mpc[r]), "reason": "mpc"}
             for r in np.flatnonzero(~keep)
         )
         if not keep.any():
             raise IdentificationError(
                 f"every selected mode has MPC below {options.min_mpc}: "
-                + ", ".join(f"{d['frequency_hz']:.1f} Hz (MPC {d['mpc']:.2f})" for d in rejected)
+                + ", ".join(f"{d['frequency_hz']:.1f} Hz (MPC {d['mpc']:.2f})" for d in rejected if d["reason"] == "mpc")
             )
         # Refit without the rejected modes so that the synthesis is the model that is reported.
         fit = estimate(candidates[keep])
