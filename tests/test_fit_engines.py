@@ -44,9 +44,10 @@ def clean_fit():
     return frf, fit_modes(frf, FitOptions(band_hz=BAND))
 
 
-@pytest.fixture(scope="module")
-def noisy_fit():
-    frf, _ = build("0.6MPa", n_references=2, noise=0.02, seed=7)
+@pytest.fixture(scope="module", params=[(0.01, 3), (0.02, 7)], ids=["1%-noise", "2%-noise"])
+def noisy_fit(request):
+    noise, seed = request.param
+    frf, _ = build("0.6MPa", n_references=2, noise=noise, seed=seed)
     return frf, fit_modes(frf, FitOptions(band_hz=BAND))
 
 
@@ -62,7 +63,7 @@ class TestPLSCFEngine:
         assert result.quality.overall_correlation > 0.9999
         assert result.mode_correlation.min() > 0.999
 
-    def test_two_percent_noise(self, noisy_fit):
+    def test_one_and_two_percent_noise(self, noisy_fit):
         _, result = noisy_fit
         model = result.modal_model
         fn, zeta, shapes, k = _match(model, "0.6MPa")
