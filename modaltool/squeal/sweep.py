@@ -174,7 +174,8 @@ def transient_fields(params: SquealParameters, points: dict, options: dict) -> d
 
     Uses the batched integrator :func:`modaltool.squeal.transient.transient_summary`, started at
     rest, over ``options["duration_s"]`` (default 0.05 s, as the paper) with step
-    ``options["dt_s"]`` (default the integrator's). ``options["fixed"]`` as :func:`stability_fields`.
+    ``options["dt_s"]`` (default the integrator's), ``options["batch_size"]`` points integrated
+    together (default 512). ``options["fixed"]`` as :func:`stability_fields`.
 
     Returns
     -------
@@ -186,7 +187,8 @@ def transient_fields(params: SquealParameters, points: dict, options: dict) -> d
 
     fields, mu = model_overrides(params, {**options.get("fixed", {}), **points})
     kwargs = {k: options[k] for k in ("duration_s", "dt_s") if k in options}
-    r = transient.transient_summary(params, {**fields, "mu": mu}, **kwargs)
+    # the integrator keeps one batch's series in memory: 512 points x 0.05 s at 100 kHz is 80 MB
+    r = transient.transient_summary(params, {**fields, "mu": mu}, chunk_size=options.get("batch_size", 512), **kwargs)
     cycle = r.limit_cycle
     return {
         "grows": np.asarray(cycle.grows, dtype=bool), "bounded": np.asarray(cycle.bounded, dtype=bool),
