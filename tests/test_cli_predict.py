@@ -205,3 +205,26 @@ def test_full_chain_on_fixture(capsys, workspace):
     assert_reproduces_pair(out["parameters"])
     assert out["critical_friction"]["mu_c"] == pytest.approx(0.4846, abs=1e-4)
     assert out["at_mu"][0]["squeals"]
+
+
+class TestRootLocusFigure:
+    def test_curves_and_markers_are_the_data(self):
+        from modaltool.plots.squeal import root_locus_figure
+        from modaltool.squeal.cea import critical_friction, root_locus
+
+        locus = root_locus(TEOH2013, np.linspace(0.0, 1.0, 101))
+        cf = critical_friction(TEOH2013)
+        fig = root_locus_figure(locus, cf, mu_marks=[0.23])
+        ax_frequency, ax_real = fig.axes
+        assert np.array_equal(ax_frequency.lines[0].get_ydata(), locus.frequency_hz[:, 0])
+        assert np.array_equal(ax_real.lines[1].get_ydata(), locus.real_part[:, 1])
+        marker = [line for line in ax_frequency.lines if line.get_marker() == "o"][0]
+        assert marker.get_xdata()[0] == cf.mu_c and marker.get_ydata()[0] == cf.frequency_hz
+        assert "mu_c = 0.4314" in fig._suptitle.get_text()
+
+    def test_stable_model_title(self):
+        from modaltool.plots.squeal import root_locus_figure
+        from modaltool.squeal.cea import root_locus
+
+        fig = root_locus_figure(root_locus(TEOH2013, np.linspace(0.0, 0.4, 11)), None)
+        assert "stable over the whole range" in fig._suptitle.get_text()
