@@ -446,15 +446,16 @@ def fit_modes(frf: FRFSet, options: FitOptions | None = None) -> FitResult:
     )
     if transposed:
         synthesized = synthesized.transposed()
+    mode_correlation = mode_band_correlation(
+        fit.frequency_hz, data.band(*band).frf, fit.synthesized, model.natural_frequencies_hz, model.damping_ratios
+    )
     timings["total"] = time.perf_counter() - start
     return FitResult(
         modal_model=model,
         diagram=diagram,
         synthesized=synthesized,
         quality=fit.quality,
-        mode_correlation=mode_band_correlation(
-            fit.frequency_hz, data.band(*band).frf, fit.synthesized, model.natural_frequencies_hz, model.damping_ratios
-        ),
+        mode_correlation=mode_correlation,
         selection=selection,
         rejected=rejected,
         transposed=transposed,
