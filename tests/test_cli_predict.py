@@ -83,6 +83,17 @@ class TestPresetOnly:
         assert out["at_mu"][1]["margin_mu"] < 0
 
 
+    def test_stable_range_and_unstable_start(self, capsys, workspace):
+        code, out, err = run(capsys, "--preset", "teoh2013", "--mu-range", "0:0.4", "--mu", "0.3", "--duration", "0.01", "--workspace", str(workspace))
+        assert code == 0
+        assert out["critical_friction"] is None and out["squeal_frequency_hz"] is None
+        assert out["at_mu"][0]["margin_mu"] is None and "stable for every mu in 0..0.4" in err
+        code, out, err = run(capsys, "--preset", "teoh2013", "--mu-range", "0.5:1", "--mu", "0.6", "--duration", "0.01", "--workspace", str(workspace))
+        assert code == 0
+        assert out["critical_friction"]["unstable_at_start"] and out["at_mu"][0]["margin_mu"] is None
+        assert "already unstable at mu = 0.5" in err
+
+
 class TestFitFromWorkspace:
     def test_pair_record(self, capsys, workspace):
         contact_workspace(workspace)

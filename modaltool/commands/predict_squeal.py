@@ -163,7 +163,8 @@ def _at_mu(params, mu: float, critical) -> dict:
     return {
         "mu": mu, "squeals": flutter, "flutter": flutter, "divergence": divergence,
         "max_real_part_per_s": float(verdict.max_real_part),
-        "margin_mu": None if critical is None else mu - critical.mu_c,
+        # No margin when there is no crossing in the range (stable throughout, or unstable from its start).
+        "margin_mu": None if critical is None or critical.unstable_at_start else mu - critical.mu_c,
         "cea_frequency_hz": frequency,
     }
 
