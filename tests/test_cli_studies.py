@@ -125,22 +125,46 @@ def _workspace_with_fit(workspace, params, where):
     ws.save_modal_model(model)
     folder = ws.path("squeal", "0.6MPa") if where == "squeal" else ws.condition_dir(0.6e6)
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "fitted.toml").write_text(dump_parameters(params))
-    return folder
+    # predict-squeal writes WORKSPACE/squeal/<key>/params.toml
+    name = "params.toml" if where == "squeal" else "fitted.toml"
+    (folder / name).write_text(dump_parameters(params))
+    return folder / name
 
 
 @pytest.mark.parametrize("where", ["squeal", "condition"])
 def test_from_workspace_uses_fitted_parameters(capsys, workspace, where):
     fitted = TEOH2013.with_values(k1=80e6, k2=40e6, c1=5000.0, c2=4000.0)
-    folder = _workspace_with_fit(workspace, fitted, where)
+    path = _workspace_with_fit(workspace, fitted, where)
     data, err = _json(capsys, "design", "--from-workspace", "--pressure", "600kPa", "--workspace", str(workspace))
-    assert data["model"] == str(folder / "fitted.toml")
+    assert data["model"] == str(path)
     assert data["parameters"] == fitted.to_dict()
     assert "0.6MPa" in err  # the pressure as understood
 
 
 def test_from_workspace_without_fit_names_the_command(capsys, workspace):
-    _workspace_with_fit(workspace, TEOH2013, "squeal")
-    (workspace / "squeal" / "0.6MPa" / "fitted.toml").unlink()
+    _workspace_with_fit(workspace, TEOH2013, "squeal").unlink()
     code, _, err = _run(capsys, "sweep", "mu", "--from-workspace", "--workspace", str(workspace))
     assert code == 2 and "modaltool predict-squeal --pressure 0.6MPa" in err
+
+
+def test_studies_on_model_fitted_by_predict_squeal(capsys, workspace):
+    # the chain: a fitted modal model (1904 Hz 6.08 %, 2414 Hz 4.74 %) -> predict-squeal fits
+    # k1, k2, c1, c2 and stores params.toml -> the studies read it with --from-workspace
+    from modaltool.squeal import transient
+
+    try:
+        transient.transient_summary(TEOH2013, {"mu": 0.3}, duration_s=0.0005)
+    except NotImplementedError:
+        pytest.skip("predict-squeal needs modaltool.squeal.spectrum.limit_cycle, not implemented yet")
+    path = _workspace_with_fit(workspace, TEOH2013, "squeal")
+    path.unlink()
+    code, _, err = _run(capsys, "predict-squeal", "--pressure", "0.6MPa", "--pair", "1904,2414", "--workspace", str(workspace))
+    assert code == 0, err
+    assert path.is_file()
+    design, _ = _json(capsys, "design", "--from-workspace", "--pressure", "0.6MPa", "--workspace", str(workspace))
+    assert design["model"] == str(path) and design["parameters"]["k1"] != TEOH2013.k1
+    cop, _ = _json(capsys, "map", "cop", "--from-workspace", "--theta", "35:145:12", "--workspace", str(workspace))
+    assert cop["n_points"] == 144
+    sweep, _ = _json(capsys, "sweep", "mu", "--from-workspace", "--workspace", str(workspace))
+    # the fitted model is more heavily damped than Table 2: mu_c is higher than 0.4314
+    assert sweep["critical_mu"] is None or sweep["critical_mu"] > 0.4314
