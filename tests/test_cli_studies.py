@@ -168,3 +168,50 @@ def test_studies_on_model_fitted_by_predict_squeal(capsys, workspace):
     sweep, _ = _json(capsys, "sweep", "mu", "--from-workspace", "--workspace", str(workspace))
     # the fitted model is more heavily damped than Table 2: mu_c is higher than 0.4314
     assert sweep["critical_mu"] is None or sweep["critical_mu"] > 0.4314
+
+
+def _needs_limit_cycle():
+    from modaltool.squeal import transient
+
+    try:
+        transient.transient_summary(TEOH2013, {"mu": 0.3}, duration_s=0.0005)
+    except NotImplementedError:
+        pytest.skip("modaltool.squeal.spectrum.limit_cycle is not implemented yet")
+
+
+def test_map_cop_transient_side_by_side(capsys, workspace):
+    _needs_limit_cycle()
+    data, err = _json(capsys, "map", "cop", "--mu", "0.5", "--theta", "35,75,115", "--transient", "--duration", "0.005",
+                      "--workspace", str(workspace))
+    folder = workspace / "studies" / "map-cop"
+    assert (folder / "cea_vs_transient.png").is_file() and (folder / "transient_map.csv").is_file()
+    rows = np.genfromtxt(folder / "transient_map.csv", delimiter=",", names=True)
+    grows = rows["grows"].astype(bool).reshape(3, 3)
+    assert grows[0, 2]  # the reference point (35, 115) deg grows into a limit cycle at mu = 0.5
+    assert data["n_differ"] == len(data["differ_points"])
+    flutter = np.array(data["flutter"]) | np.array(data["divergence"])
+    assert data["n_differ"] == int(np.count_nonzero(flutter != grows))
+
+
+def test_sweep_mu_with_transients(capsys, workspace):
+    _needs_limit_cycle()
+    data, _ = _json(capsys, "sweep", "mu", "--mu", "0:0.6:31", "--transient-mu", "0.3,0.5", "--duration", "0.005",
+                    "--workspace", str(workspace))
+    t = data["transient"]
+    assert t["grows"] == [False, True]  # mu_c = 0.4314 lies between
+    assert t["amplitude_m"][1] > t["amplitude_m"][0]
+    assert (workspace / "studies" / "sweep-mu" / "amplitude_vs_mu.csv").is_file()
+
+
+@pytest.mark.parametrize("kind, extra, key", [
+    ("speed", ["--mu", "0.2,0.4"], "mu"),
+    ("load", ["--load", "100,600", "--mu", "0.3"], "normal_load_n"),
+])
+def test_sweep_speed_and_load(capsys, workspace, kind, extra, key):
+    _needs_limit_cycle()
+    data, _ = _json(capsys, "sweep", kind, *extra, "--duration", "0.01", "--rtol", "0.5", "--workspace", str(workspace))
+    assert len(data[key]) == 2 and len(data["critical_speed_m_per_s"]) == 2
+    lower, upper = np.array(data["lower_m_per_s"]), np.array(data["upper_m_per_s"])
+    assert np.all(lower <= upper) and np.all(upper <= 0.4) and np.all(lower >= 0.001)
+    folder = workspace / "studies" / f"sweep-{kind}"
+    assert (folder / "critical_speed.png").is_file() and (folder / "critical_speed.csv").is_file()
