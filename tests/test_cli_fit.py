@@ -11,6 +11,7 @@ import pytest
 from modaltool.campaign import build, campaign_modes
 from modaltool.cli import main
 from modaltool.io import read_frf, read_uff55, write_csv_frf, write_uff55, write_uff58
+from modaltool.mac import mac
 from modaltool.workspace import Workspace
 
 TRUE_HZ = campaign_modes("0.6MPa").natural_frequencies_hz[1:]  # in 1000-5200 Hz
@@ -98,3 +99,23 @@ def _tiny_model():
     from modaltool.modes import ModalModel
 
     return ModalModel([1000.0], [0.01], np.ones((2, 1)), (DOF(1, 3), DOF(2, 3)))
+
+
+def test_committed_noisy_fixture_against_its_truth(workspace, capsys):
+    # The project's own fixture file (1 % noise) scored against the truth shipped beside it.
+    fixtures = Path(__file__).resolve().parents[1] / "fixtures"
+    truth = json.loads((fixtures / "drum_0.6MPa_2ref_noisy.truth.json").read_text())
+    code, result, err = _fit(capsys, fixtures / "drum_0.6MPa_2ref_noisy.uff", "--band", "1000:5200", "--workspace", workspace)
+    assert code == 0, err
+    fn = np.array(truth["natural_frequencies_hz"])
+    zeta = np.array(truth["damping_ratios"])
+    inside = fn > 1000
+    got = np.array([m["frequency_hz"] for m in result["modes"]])
+    got_zeta = np.array([m["damping_ratio"] for m in result["modes"]])
+    assert got.size == int(inside.sum())
+    assert np.max(np.abs(got / fn[inside] - 1)) < 1e-3
+    assert np.max(np.abs(got_zeta / zeta[inside] - 1)) < 0.10
+    stored = Workspace(workspace).load_modal_model(600e3)
+    shapes = np.array(truth["mode_shapes"])[:, inside]
+    assert [str(d) for d in stored.dofs] == truth["dofs"]
+    assert np.diag(mac(stored.mode_shapes, shapes)).min() > 0.99
