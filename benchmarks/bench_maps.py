@@ -64,26 +64,22 @@ def bench_runner(repeat: int, workers: int) -> None:
     print(f"  ... on a new LocalCluster of {workers} processes (incl. start-up): {(time.perf_counter() - t) * 1e3:8.1f} ms")
 
 
-def bench_transient(n_points: int, duration_s: float) -> None:
-    try:
-        from modaltool.squeal.transient import simulate, transient_summary
+def bench_transient(n_points: int, duration_s: float, n_rk: int) -> None:
+    """Batched fast integrator (what transient maps use) vs one scipy RK23 call per point, same points."""
+    from modaltool.squeal.transient import simulate, simulate_batch
 
-        transient_summary(TEOH2013, {"mu": np.array([0.5])}, duration_s=0.002)
-    except (ImportError, NotImplementedError) as exc:
-        print(f"transient benchmark skipped: the batched integrator is not available ({type(exc).__name__})")
-        return
     rng = np.random.default_rng(0)
     t1, t2 = rng.uniform(35, 145, n_points), rng.uniform(35, 145, n_points)
+    simulate_batch(TEOH2013, {"mu": np.array([0.5])}, duration_s=0.001)  # warm-up
     t = time.perf_counter()
-    transient_summary(TEOH2013, {"theta1_deg": t1, "theta2_deg": t2, "mu": 0.5}, duration_s=duration_s)
+    simulate_batch(TEOH2013, {"theta1_deg": t1, "theta2_deg": t2, "mu": 0.5}, duration_s=duration_s, chunk_size=512)
     batched = (time.perf_counter() - t) / n_points
-    n_rk = 3
     t = time.perf_counter()
     for i in range(n_rk):
         simulate(TEOH2013.with_values(theta1_deg=float(t1[i]), theta2_deg=float(t2[i])), 0.5, duration_s=duration_s, method="rk23")
     rk23 = (time.perf_counter() - t) / n_rk
-    print(f"transient {duration_s * 1e3:g} ms, batched ({n_points} points): {batched * 1e3:8.2f} ms/point")
-    print(f"transient {duration_s * 1e3:g} ms, scipy RK23 ({n_rk} points):     {rk23 * 1e3:8.2f} ms/point -> {rk23 / batched:6.0f}x (target >= 100x)")
+    print(f"transient {duration_s * 1e3:g} ms, batched fast path ({n_points} points): {batched * 1e3:8.2f} ms/point")
+    print(f"transient {duration_s * 1e3:g} ms, scipy RK23 ({n_rk} of the same points):  {rk23 * 1e3:8.2f} ms/point -> {rk23 / batched:6.0f}x (target >= 100x)")
     print(f"  estimated 111 x 111 transient map: batched {batched * 12321:7.1f} s, RK23 {rk23 * 12321 / 3600:6.1f} h")
 
 
@@ -96,7 +92,7 @@ def main() -> None:
     print(f"modaltool map benchmarks ({os.cpu_count()} CPUs, OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')})")
     bench_cea(repeat)
     bench_runner(repeat, args.workers)
-    bench_transient(64 if args.quick else 256, 0.01 if args.quick else 0.05)
+    bench_transient(128 if args.quick else 512, 0.01, 3 if args.quick else 6)
 
 
 if __name__ == "__main__":
