@@ -150,12 +150,7 @@ def test_from_workspace_without_fit_names_the_command(capsys, workspace):
 def test_studies_on_model_fitted_by_predict_squeal(capsys, workspace):
     # the chain: a fitted modal model (1904 Hz 6.08 %, 2414 Hz 4.74 %) -> predict-squeal fits
     # k1, k2, c1, c2 and stores params.toml -> the studies read it with --from-workspace
-    from modaltool.squeal import transient
-
-    try:
-        transient.transient_summary(TEOH2013, {"mu": 0.3}, duration_s=0.0005)
-    except NotImplementedError:
-        pytest.skip("predict-squeal needs modaltool.squeal.spectrum.limit_cycle, not implemented yet")
+    _needs_limit_cycle()  # predict-squeal integrates transients too
     path = _workspace_with_fit(workspace, TEOH2013, "squeal")
     path.unlink()
     code, _, err = _run(capsys, "predict-squeal", "--pressure", "0.6MPa", "--pair", "1904,2414", "--workspace", str(workspace))
