@@ -80,6 +80,7 @@ def test_human_table_and_sdypy_engine(drum_files, workspace, capsys):
 
 def test_error_exits(drum_files, workspace, tmp_path, capsys):
     code, _, err = _fit(capsys, drum_files["uff"], "--band", "600:900", "--workspace", workspace)
+    assert not (Path(workspace) / "conditions").exists()  # a failed fit writes nothing
     assert code == 2 and "no stable physical mode found in 600-900 Hz" in err
     code, _, err = _fit(capsys, drum_files["uff"], "--band", "6000:7000", "--workspace", workspace)
     assert code == 2 and "lies outside the data" in err
@@ -91,7 +92,14 @@ def test_error_exits(drum_files, workspace, tmp_path, capsys):
     assert code == 2 and "modes_only.uff" in err
     code, _, err = _fit(capsys, tmp_path / "missing.uff", "--workspace", workspace)
     assert code == 2 and "missing.uff" in err
-    assert not (Path(workspace) / "conditions").exists()  # nothing half-written by the failures
+    # Fitting a file that sits where a result would go must not destroy it.
+    trap = Path(workspace) / "conditions" / "0.6MPa" / "synthesized.uff"
+    trap.parent.mkdir(parents=True)
+    trap.write_bytes(drum_files["uff"].read_bytes())
+    code, _, err = _fit(capsys, trap, "--band", "1000:5200", "--workspace", workspace)
+    assert code == 2 and "would overwrite its input file" in err
+    assert trap.read_bytes() == drum_files["uff"].read_bytes()
+    assert sorted(p.name for p in trap.parent.iterdir()) == ["synthesized.uff"]
 
 
 def _tiny_model():

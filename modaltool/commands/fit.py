@@ -92,6 +92,18 @@ def run(args: argparse.Namespace, console) -> dict:
         f"read {frf.n_outputs} x {frf.n_references} FRFs ({frf.frf_type.name.lower()}), "
         f"{frf.n_frequencies} lines {frf.frequency_hz[0]:g}-{frf.frequency_hz[-1]:g} Hz from {len(args.files)} file(s)"
     )
+    ws = Workspace(args.workspace)
+    folder = ws.condition_dir(frf.condition)
+    inputs = {Path(p).resolve() for p in args.files}
+    targets = {
+        "modes_csv": folder / "modes.csv",
+        "modes_uff": folder / "modes.uff",
+        "synthesized_uff": folder / "synthesized.uff",
+    }
+    outputs = [folder / name for name in ("modal_model.json", "stabilization.png", "synthesis.png", "fit.json")]
+    clash = [str(p) for p in [*targets.values(), *outputs] if p.resolve() in inputs]
+    if clash:
+        raise ParameterError(f"fit would overwrite its input file {clash[0]}: read the FRFs from outside the workspace results")
     result = fit_modes(frf, options)
     model = result.modal_model
     for item in result.rejected:
@@ -112,18 +124,7 @@ def run(args: argparse.Namespace, console) -> dict:
         )
     console.echo(f"overall fit: correlation {result.quality.overall_correlation:.5f}, relative error {result.quality.overall_relative_error:.4f}")
 
-    ws = Workspace(args.workspace)
-    folder = ws.condition_dir(frf.condition)
-    inputs = {str(Path(p).resolve()) for p in args.files}
     written = {"modal_model": ws.save_modal_model(model)}
-    targets = {
-        "modes_csv": folder / "modes.csv",
-        "modes_uff": folder / "modes.uff",
-        "synthesized_uff": folder / "synthesized.uff",
-    }
-    clash = [str(p) for p in targets.values() if str(p.resolve()) in inputs]
-    if clash:
-        raise ParameterError(f"fit would overwrite its input file {clash[0]}: read the FRFs from outside the workspace results")
     written["modes_csv"] = atomic_write(targets["modes_csv"], _modes_csv(rows))
     written["modes_uff"] = write_uff55(targets["modes_uff"], model, frf.geometry)
     written["synthesized_uff"] = write_uff58(targets["synthesized_uff"], result.synthesized)
