@@ -62,6 +62,7 @@ def test_fit_writes_the_condition_folder(kind, drum_files, workspace, capsys):
     assert record["options"]["band_hz"] == [1000.0, 5200.0] and record["inputs"] == [str(drum_files[kind])]
     assert {"modaltool", "numpy", "scipy", "pyuff", "sdypy-EMA"} <= set(record["versions"])
     assert record["timings_s"]["total"] > 0
+    assert record["selection"]["method"] == "automatic" and len(record["selection"]["support_orders"]) == freqs.size
     csv_lines = (folder / "modes.csv").read_text().splitlines()
     assert csv_lines[0].startswith("mode,frequency_hz,damping_ratio") and len(csv_lines) == 1 + freqs.size
 
@@ -127,3 +128,17 @@ def test_committed_noisy_fixture_against_its_truth(workspace, capsys):
     shapes = np.array(truth["mode_shapes"])[:, inside]
     assert [str(d) for d in stored.dofs] == truth["dofs"]
     assert np.diag(mac(stored.mode_shapes, shapes)).min() > 0.99
+
+
+def test_several_files_are_one_condition(tmp_path, workspace, capsys):
+    # One file per half of the impact points (as a roving-hammer campaign stores them): merged
+    # by read_frf, the fit equals the one of the single file.
+    frf, _ = build("0.6MPa", n_references=2)
+    points = frf.reference_dofs
+    files = [write_csv_frf(tmp_path / f"part{k}.csv", frf.select(references=points[k::2])) for k in (0, 1)]
+    code, split, err = _fit(capsys, *files, "--band", "1000:5200", "--workspace", workspace)
+    assert code == 0, err
+    got = np.array([m["frequency_hz"] for m in split["modes"]])
+    assert np.max(np.abs(got / TRUE_HZ - 1)) < 1e-4
+    stored = Workspace(workspace).load_modal_model(600e3)
+    assert set(stored.dofs) == set(points)

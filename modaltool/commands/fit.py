@@ -7,6 +7,8 @@ import platform
 from importlib import metadata
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import ParameterError
 from ..workspace import Workspace, atomic_write, write_json
 from .common import band_arg, floats_arg, pressure_arg
@@ -145,6 +147,11 @@ def run(args: argparse.Namespace, console) -> dict:
         "transposed": result.transposed,
         "modes": rows,
         "rejected": list(result.rejected),
+        "selection": None if result.selection is None else {
+            "method": result.selection.method,
+            "frequency_hz": np.asarray(result.selection.frequency_hz, float).tolist(),
+            "support_orders": np.asarray(result.selection.support).tolist(),
+        },
         "overall_fit_correlation": result.quality.overall_correlation,
         "overall_relative_error": result.quality.overall_relative_error,
         "timings_s": result.timings_s,
