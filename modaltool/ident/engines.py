@@ -259,7 +259,11 @@ def _without_duplicates(selection: SelectedPoles) -> tuple[np.ndarray, tuple[dic
 
 @contextlib.contextmanager
 def _one_blas_thread():
-    """Limit BLAS to one thread (threadpoolctl, when installed): sdypy's LSCF is 10-15x faster so."""
+    """Limit BLAS to one thread (threadpoolctl, when installed).
+
+    On the shared 2-core machine sdypy's LSCF is 10-15x faster so, and LSFD's thin QR and
+    products 1.5-3x (measured 0.36-0.53 s vs 0.88-1.5 s on 120 x 3 x 7620 lines, 20 modes).
+    """
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:  # optional: without it sdypy runs, only slower
@@ -390,7 +394,8 @@ def fit_modes(frf: FRFSet, options: FitOptions | None = None) -> FitResult:
     def estimate(kept: np.ndarray) -> LSFDResult:
         t0 = time.perf_counter()
         if options.engine == "plscf":
-            out = lsfd(data, kept, band_hz=band, residuals=options.residuals)
+            with _one_blas_thread():  # thin (2 n_lines x 2 n_modes) QR: one thread is faster
+                out = lsfd(data, kept, band_hz=band, residuals=options.residuals)
         else:
             out = _sdypy_fit(data, band, kept, options)
         timings["lsfd" if options.engine == "plscf" else "sdypy"] = time.perf_counter() - t0
