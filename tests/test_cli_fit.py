@@ -142,3 +142,26 @@ def test_several_files_are_one_condition(tmp_path, workspace, capsys):
     assert np.max(np.abs(got / TRUE_HZ - 1)) < 1e-4
     stored = Workspace(workspace).load_modal_model(600e3)
     assert set(stored.dofs) == set(points)
+
+
+def test_cmif_and_figures_show_the_fit():
+    from modaltool.ident.engines import FitOptions, fit_modes
+    from modaltool.plots.ident import cmif, stabilization_figure, synthesis_figure
+
+    frf, _ = build("0.6MPa", n_references=2)
+    values = cmif(frf)
+    # Singular values of each line's 2 x 36 matrix: their squares sum to its Frobenius norm^2.
+    assert values.shape == (2, frf.n_frequencies) and np.all(values[0] >= values[1])
+    assert np.allclose(np.sum(values**2, axis=0), np.sum(np.abs(frf.frf) ** 2, axis=(0, 1)))
+    result = fit_modes(frf, FitOptions(band_hz=(1000.0, 5200.0), max_order=30))
+    selected = result.modal_model.natural_frequencies_hz
+    fig = stabilization_figure(result.diagram, frf, selected)
+    ax = fig.axes[0]
+    marks = [line.get_xdata()[0] for line in ax.get_lines() if line.get_linestyle() == "--"]
+    assert np.allclose(marks, selected) and ax.get_xlim() == (1000.0, 5200.0)
+    fig = synthesis_figure(frf, result.synthesized, pairs=[(0, 0), (1, 35)])
+    titles = [a.get_title() for a in fig.axes if a.get_title()]
+    assert titles == ["1+X / 1+X", "4+X / 36+X"]
+    measured, synthesized = (line.get_ydata() for line in fig.axes[0].get_lines()[:2])
+    # The fit overlays the data (the 201 Hz mode left to the residuals shows near the band start).
+    assert np.linalg.norm(measured - synthesized) < 3e-3 * np.linalg.norm(measured)
