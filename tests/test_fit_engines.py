@@ -103,16 +103,18 @@ class TestPLSCFEngine:
         assert kept.modal_model.n_modes == result.modal_model.n_modes - 2
         assert kept.modal_model.residues.shape[2] == kept.modal_model.n_modes
 
-    def test_released_doublets_two_references(self):
-        frf, _ = build("0MPa", n_references=2)
+    @pytest.mark.parametrize("noise, freq_tol, mac_min", [(0.0, 1e-4, 0.999), (0.02, 1e-3, 0.99)])
+    def test_released_doublets_two_references(self, noise, freq_tol, mac_min):
+        frf, _ = build("0MPa", n_references=2, noise=noise, seed=1)
         model = fit_modes(frf, FitOptions(band_hz=BAND)).modal_model
         fn, zeta, shapes, k = _match(model, "0MPa")
         assert model.n_modes == fn.size
-        assert np.max(np.abs(model.natural_frequencies_hz[k] / fn - 1)) < 1e-4
+        assert np.max(np.abs(model.natural_frequencies_hz[k] / fn - 1)) < freq_tol
+        assert np.max(np.abs(model.damping_ratios[k] / zeta - 1)) < (0.01 if noise == 0 else 0.10)
         cross = mac(model.mode_shapes[:, k])
         for a in range(0, fn.size, 2):  # each doublet: two modes with orthogonal shapes
             assert cross[a, a + 1] < 0.1
-        assert np.diag(mac(model.mode_shapes[:, k], shapes)).min() > 0.999
+        assert np.diag(mac(model.mode_shapes[:, k], shapes)).min() > mac_min
 
     def test_released_single_reference_sees_one_partner_per_doublet(self):
         # The one sensor (node 1, 0 deg) sits on a node line of every sin(n theta) partner, so
