@@ -94,8 +94,16 @@ def test_design_from_params_file(capsys, workspace, tmp_path):
     (["design", "--pressure", "0.6MPa"], "--pressure only goes with --from-workspace"),
     (["design", "--from-workspace", "--pressure", "0.6MPa"], "no fitted condition|has no fitted condition"),
     (["map", "cop", "--chunk-size", "0"], "--chunk-size 0"),
+    (["sweep", "load", "--mu", "0.2,0.3"], r"sweep load holds --mu fixed: give one value, got \[0.2, 0.3\]"),
+    (["sweep", "speed", "--load", "100,200"], "sweep speed holds --load fixed"),
+    (["map", "generic", "--x", "mu:0.1:0.5:5", "--y", "k3:1e8:2e8:3", "--fix", "theta1_deg"], None),
 ])
 def test_errors_exit_2(capsys, workspace, argv, match):
+    if match is None:  # an argparse type error: usage message and exit 2
+        with pytest.raises(SystemExit) as exc:
+            main([*argv, "--workspace", str(workspace)])
+        assert exc.value.code == 2 and "NAME=VALUE" in capsys.readouterr().err
+        return
     code, _, err = _run(capsys, *argv, "--workspace", str(workspace))
     assert code == 2
     assert err.startswith("modaltool: error: ")

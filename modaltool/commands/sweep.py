@@ -138,9 +138,9 @@ def finite_or_none(values) -> list:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("kind", choices=["mu", "speed", "load"], help="what to sweep")
     parser.add_argument("--mu", type=axis_arg, default=None, metavar="RANGE",
-                        help="friction coefficients, START:STOP:NUM or a list (default: mu 0:0.6:241; speed 0.1:0.5:5; load 0.3)")
+                        help="friction coefficients, ratio: START:STOP:NUM or a list (default: mu 0:0.6:241; speed 0.1:0.5:5); one fixed value for 'sweep load' (default 0.3)")
     parser.add_argument("--transient-mu", type=axis_arg, default=None, metavar="RANGE", help="sweep mu: also integrate transients at these mu values for the limit-cycle amplitude")
-    parser.add_argument("--load", type=axis_arg, default=None, metavar="RANGE", help="normal loads, N (sweep load default 40:600:8; sweep speed default: the model's)")
+    parser.add_argument("--load", type=axis_arg, default=None, metavar="RANGE", help="normal loads, N: the swept values for 'sweep load' (default 40:600:8), one fixed value for 'sweep speed' (default: the model's)")
     parser.add_argument("--speed-range", type=floats_arg, default=[0.001, 0.4], metavar="LOW,HIGH", help="belt speeds searched for the critical VB, m/s (default 0.001,0.4)")
     parser.add_argument("--low-speed", type=float, default=0.001, metavar="M_PER_S", help="belt speed of the amplitude curves, m/s (default 0.001, as Fig. 10 / 11)")
     parser.add_argument("--rtol", type=float, default=0.05, help="relative width of the final critical-speed bracket, ratio (default 0.05)")
@@ -225,6 +225,12 @@ def _sweep_speed(args, console, params, folder: Path, variable: str, values, fix
     }
 
 
+def _single(values: np.ndarray, option: str, command: str) -> float:
+    if np.size(values) != 1:
+        raise ParameterError(f"{command} holds {option} fixed: give one value, got {np.ravel(values).tolist()}")
+    return float(np.ravel(values)[0])
+
+
 def run(args, console) -> dict:
     params, source = load_model(args, console)
     console.echo(f"model: {source}")
@@ -233,11 +239,11 @@ def run(args, console) -> dict:
         result = _sweep_mu(args, console, params, folder)
     elif args.kind == "speed":
         mu = args.mu if args.mu is not None else np.linspace(0.1, 0.5, 5)
-        fixed = {} if args.load is None else {"normal_load": float(np.ravel(args.load)[0])}
+        fixed = {} if args.load is None else {"normal_load": _single(args.load, "--load", "sweep speed")}
         result = _sweep_speed(args, console, params, folder, "mu", mu, fixed)
     else:
         loads = args.load if args.load is not None else np.linspace(40.0, 600.0, 8)
-        mu = 0.3 if args.mu is None else float(np.ravel(args.mu)[0])
+        mu = 0.3 if args.mu is None else _single(args.mu, "--mu", "sweep load")
         result = _sweep_speed(args, console, params, folder, "normal_load", loads, {"mu": mu})
     result = {"kind": args.kind, "model": source, "parameters": params.to_dict(), **result}
     write_json(folder / "sweep.json", result)
