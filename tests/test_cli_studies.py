@@ -218,3 +218,13 @@ def test_sweep_speed_and_load(capsys, workspace, kind, extra, key):
     assert np.all(lower <= upper) and np.all(upper <= 0.4) and np.all(lower >= 0.001)
     folder = workspace / "studies" / f"sweep-{kind}"
     assert (folder / "critical_speed.png").is_file() and (folder / "critical_speed.csv").is_file()
+
+
+def test_map_on_local_cluster_equals_in_process(capsys, workspace):
+    pytest.importorskip("dask.distributed")
+    args = ["map", "generic", "--x", "mu:0.3:0.6:7", "--y", "theta1_deg:35:65:4", "--chunk-size", "7", "--no-resume"]
+    here, _ = _json(capsys, *args, "--workspace", str(workspace / "a"))
+    there, _ = _json(capsys, *args, "--workers", "2", "--workspace", str(workspace / "b"))
+    assert there["flutter"] == here["flutter"] and there["divergence"] == here["divergence"]
+    assert there["flutter_frequency_hz"] == here["flutter_frequency_hz"]
+    assert not (workspace / "b" / "studies" / "chunks").exists()  # --no-resume stores nothing

@@ -101,3 +101,13 @@ def test_existing_scheduler_gives_identical_result():
         remote = run_chunked(stability_fields, TEOH2013, POINTS, OPTIONS, chunk_size=150, scheduler=cluster.scheduler_address)
     for name, value in local.fields.items():
         np.testing.assert_array_equal(remote.fields[name], value)
+
+
+def test_missing_dask_is_a_clear_error(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)  # import fails as if not installed
+    from modaltool.errors import ModaltoolError
+
+    with pytest.raises(ModaltoolError, match=r"pip install 'modaltool\[distributed\]'"):
+        run_chunked(stability_fields, TEOH2013, POINTS, OPTIONS, chunk_size=150, workers=2)

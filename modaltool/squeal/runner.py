@@ -227,9 +227,9 @@ def run_chunked(
 
 
 def _run_on_dask(func, params, chunks, options, todo, finish, workers, scheduler) -> None:
+    client = dask_client(workers, scheduler)  # first: it explains a missing dask
     from dask.distributed import as_completed
 
-    client = dask_client(workers, scheduler)
     try:
         futures = {client.submit(_evaluate_chunk, func, params, chunks[i], options, pure=False): i for i in todo}
         try:
