@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from modaltool.campaign import build, campaign_modes
+from modaltool.campaign import build, campaign_modes, frequency_axis, frf_from_modes, point_dofs, sensor_dofs
 from modaltool.errors import IdentificationError, ParameterError
 from types import SimpleNamespace
 
@@ -86,6 +86,23 @@ class TestPLSCFEngine:
         assert np.all(np.diff(model.natural_frequencies_hz) > 0)
         flipped, was = polyreference_orientation(frf.transposed())
         assert not was and flipped.reference_dofs == frf.response_dofs
+
+    @pytest.mark.parametrize("frf_type", ["receptance", "mobility"])
+    def test_any_frf_type_and_default_band(self, frf_type):
+        # Receptance / mobility data including a 0 Hz line, fitted with the default band: it
+        # skips 0 Hz (where their lower residual is infinite); the 201 Hz mode is found too.
+        modes = campaign_modes("0.6MPa")
+        points = point_dofs()
+        frf = frf_from_modes(
+            frequency_axis(2.0), modes.natural_frequencies_hz, modes.damping_ratios, modes.mode_shapes,
+            points, sensor_dofs(2), points, frf_type=frf_type,
+        )
+        result = fit_modes(frf)
+        model = result.modal_model
+        assert result.band_hz == (2.0, 5200.0)
+        assert model.n_modes == modes.natural_frequencies_hz.size
+        assert np.max(np.abs(model.natural_frequencies_hz / modes.natural_frequencies_hz - 1)) < 1e-4
+        assert model.frf_type.name.lower() == frf_type
 
     def test_real_modes_option(self, clean_fit):
         frf, _ = clean_fit

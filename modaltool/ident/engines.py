@@ -64,7 +64,7 @@ class FitOptions:
     Attributes
     ----------
     band_hz : (low, high), optional
-        Analysis band, Hz; default all lines of the data.
+        Analysis band, Hz; default all lines of the data above 0 Hz.
     max_order : int
         Highest pLSCF polynomial order (order ``n`` has ``n n_references`` poles). Default 50:
         on the 0.6 MPa drum campaign (1000-5200 Hz, two references) with 1-2 % noise, order 40
@@ -195,7 +195,9 @@ def polyreference_orientation(frf: FRFSet, orientation: str = "auto") -> tuple[F
 def _band(frf: FRFSet, band_hz: tuple[float, float] | None) -> tuple[float, float]:
     f = frf.frequency_hz
     if band_hz is None:
-        return float(f[0]), float(f[-1])
+        # The 0 Hz line carries no modal information and makes the lower residual of a
+        # receptance or mobility infinite: the default band starts on the first line above it.
+        return float(f[f > 0][0]), float(f[-1])
     lo, hi = band_hz
     if hi < f[0] or lo > f[-1]:
         raise IdentificationError(
