@@ -75,6 +75,11 @@ def test_design_figure_lines():
     y7 = fig.axes[0].get_lines()[1].get_ydata()
     mu = fig.axes[0].get_lines()[1].get_xdata()
     assert (np.interp(0.5, mu, y7) < 0) == (0.07 > g.changes[0].required)
+    # right panel: transients at mu = 0.5; 1 % grows to the limit cycle, 7 % (> 6.5 % needed) dies out
+    x1, x7 = (line.get_ydata() for line in fig.axes[1].get_lines())
+    n = x1.size
+    assert np.abs(x1[-n // 5:]).max() > 3 * np.abs(x1[n // 10: n // 5]).max()
+    assert np.abs(x7[-n // 5:]).max() < np.abs(x7[n // 10: n // 5]).max()
 
 
 def test_no_pyplot():

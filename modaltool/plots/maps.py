@@ -152,15 +152,20 @@ def transient_sweep_figure(sweep) -> Figure:
     return fig
 
 
-def design_figure(params, guidance, zetas=(0.01, 0.04, 0.07), mu=np.linspace(0.0, 0.6, 301)) -> Figure:
-    """Paper Fig. 14 as root loci: largest real part vs mu for several damping ratios, and the levers table."""
-    from ..squeal.sweep import stability
+def design_figure(params, guidance, zetas=(0.01, 0.04, 0.07), mu=np.linspace(0.0, 0.6, 301), duration_s: float | None = 0.02) -> Figure:
+    """Paper Fig. 14: response for several damping ratios.
 
-    fig = new_figure(8.0, 5.0)
-    ax = fig.add_subplot()
+    Left: largest real part vs mu (CEA) for each damping ratio ``zetas`` and the present dampers.
+    Right (when ``duration_s``): displacement ``x`` (m) of the non-linear transient at
+    ``guidance.mu_worst`` for each damping ratio (batched fast integrator, started at rest).
+    """
+    from ..squeal.sweep import model_overrides, stability
+
+    fig = new_figure(13.0 if duration_s else 8.0, 5.0)
+    axes = fig.subplots(1, 2 if duration_s else 1, squeeze=False)[0]
+    ax = axes[0]
     for zeta in zetas:
-        margin = stability(params, mu=mu, zeta=zeta).max_real_part
-        ax.plot(mu, margin, label=f"zeta = {zeta:.0%}")
+        ax.plot(mu, stability(params, mu=mu, zeta=zeta).max_real_part, label=f"zeta = {zeta:.0%}")
     ax.plot(mu, stability(params, mu=mu).max_real_part, "k--", label="present dampers")
     ax.axhline(0.0, color="k", linewidth=0.6)
     ax.axvline(guidance.mu_worst, color="grey", linestyle=":", label=f"worst case mu = {guidance.mu_worst:g}")
@@ -168,4 +173,15 @@ def design_figure(params, guidance, zetas=(0.01, 0.04, 0.07), mu=np.linspace(0.0
     ax.set_ylabel("largest real part (1/s)")
     ax.set_title("stability vs damping ratio (> 0: squeal or divergence)")
     ax.legend(fontsize="small")
+    if duration_s:
+        from ..squeal.transient import simulate_batch
+
+        fields, _ = model_overrides(params, {"zeta": np.asarray(zetas, dtype=float)})
+        run = simulate_batch(params, {**fields, "mu": guidance.mu_worst}, duration_s=duration_s, sample_rate_hz=50_000.0)
+        for zeta, x in zip(zetas, run.x_m):
+            axes[1].plot(run.time_s * 1e3, x, linewidth=0.7, label=f"zeta = {zeta:.0%}")
+        axes[1].set_xlabel("time (ms)")
+        axes[1].set_ylabel("x about equilibrium (m)")
+        axes[1].set_title(f"transient at mu = {guidance.mu_worst:g}")
+        axes[1].legend(fontsize="small")
     return fig
