@@ -183,13 +183,15 @@ def _needs_limit_cycle():
 
 
 def test_map_cop_transient_side_by_side(capsys, workspace):
-    _needs_limit_cycle()
     data, err = _json(capsys, "map", "cop", "--mu", "0.5", "--theta", "35,75,115", "--transient", "--duration", "0.005",
                       "--workspace", str(workspace))
     folder = workspace / "studies" / "map-cop"
     assert (folder / "cea_vs_transient.png").is_file() and (folder / "transient_map.csv").is_file()
-    rows = np.genfromtxt(folder / "transient_map.csv", delimiter=",", names=True)
-    grows = rows["grows"].astype(bool).reshape(3, 3)
+    import pandas as pd
+
+    rows = pd.read_csv(folder / "transient_map.csv")
+    assert list(rows["theta1_deg"][:3]) == [35.0, 35.0, 35.0] and list(rows["theta2_deg"][:3]) == [35.0, 75.0, 115.0]
+    grows = rows["grows"].to_numpy(dtype=bool).reshape(3, 3)
     assert grows[0, 2]  # the reference point (35, 115) deg grows into a limit cycle at mu = 0.5
     assert data["n_differ"] == len(data["differ_points"])
     flutter = np.array(data["flutter"]) | np.array(data["divergence"])
@@ -197,7 +199,6 @@ def test_map_cop_transient_side_by_side(capsys, workspace):
 
 
 def test_sweep_mu_with_transients(capsys, workspace):
-    _needs_limit_cycle()
     data, _ = _json(capsys, "sweep", "mu", "--mu", "0:0.6:31", "--transient-mu", "0.3,0.5", "--duration", "0.005",
                     "--workspace", str(workspace))
     t = data["transient"]
@@ -211,7 +212,6 @@ def test_sweep_mu_with_transients(capsys, workspace):
     ("load", ["--load", "100,600", "--mu", "0.3"], "normal_load_n"),
 ])
 def test_sweep_speed_and_load(capsys, workspace, kind, extra, key):
-    _needs_limit_cycle()
     data, _ = _json(capsys, "sweep", kind, *extra, "--duration", "0.01", "--rtol", "0.5", "--workspace", str(workspace))
     assert len(data[key]) == 2 and len(data["critical_speed_m_per_s"]) == 2
     lower, upper = np.array(data["lower_m_per_s"]), np.array(data["upper_m_per_s"])
