@@ -268,3 +268,16 @@ class TestTransientStudies:
         assert not r.grows_everywhere.any() and not r.grows_nowhere.any()
         assert np.all(np.diff(r.critical_m_per_s) > 0)
         assert 0.001 < r.critical_m_per_s[0] < 0.005 and 0.005 < r.critical_m_per_s[2] < 0.04
+
+    def test_critical_speed_rises_with_normal_load(self):
+        # Fig. 12 study (mu = 0.3): the model's critical VB grows in proportion to N
+        # (0.0020, 0.0060, 0.0100 m/s at 120, 360, 600 N), as the limit-cycle amplitude does
+        from modaltool.squeal.sweep import critical_speed, transient_sweep
+
+        loads = np.array([120.0, 360.0, 600.0])
+        r = critical_speed(TEOH2013, "normal_load", loads, rtol=0.2, fixed={"mu": 0.3})
+        assert np.all(np.diff(r.critical_m_per_s) > 0)
+        np.testing.assert_allclose(r.critical_m_per_s / loads, r.critical_m_per_s[-1] / 600.0, rtol=0.25)
+        amp = transient_sweep(TEOH2013, "normal_load", loads, {"mu": 0.3, "belt_speed": 0.001})
+        assert amp.fields["grows"].all()
+        np.testing.assert_allclose(amp.fields["amplitude_m"] / loads, amp.fields["amplitude_m"][-1] / 600.0, rtol=0.1)
