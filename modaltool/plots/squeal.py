@@ -87,10 +87,12 @@ def transient_figure(runs: Sequence[dict], title: str = "") -> Figure:
         ax_spectrum.set_xlabel("frequency (Hz)")
         ax_spectrum.set_ylabel("magnitude (dB re peak)")
         ax_spectrum.legend(fontsize="small", loc="upper right")
-        ax_phase.plot(r.x_m * 1e6, r.vx_m_per_s * 1e3, linewidth=0.5)
-        ax_phase.set_xlabel("x (um)")
-        ax_phase.set_ylabel("x' (mm/s)")
-        ax_phase.set_title("phase plane (x)")
+        # The coordinate that moves most shows the limit cycle best.
+        name, q, v = ("x", r.x_m, r.vx_m_per_s) if np.abs(r.x_m).max() >= np.abs(r.y_m).max() else ("y", r.y_m, r.vy_m_per_s)
+        ax_phase.plot(q * 1e6, v * 1e3, linewidth=0.5)
+        ax_phase.set_xlabel(f"{name} (um)")
+        ax_phase.set_ylabel(f"{name}' (mm/s)")
+        ax_phase.set_title(f"phase plane ({name})")
     if title:
         fig.suptitle(title)
     return fig
