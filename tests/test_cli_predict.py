@@ -65,9 +65,12 @@ class TestPresetOnly:
         check = out["at_mu"][0]
         assert check["mu"] == 0.5 and check["squeals"] and check["margin_mu"] == pytest.approx(0.5 - 0.43137, abs=1e-5)
         assert check["max_real_part_per_s"] > 0
-        assert check["transient"]["grows"]
-        # The transient oscillates near the CEA flutter frequency (2021 Hz at mu = 0.5).
-        assert abs(check["transient"]["difference_from_cea_percent"]) < 10
+        t = check["transient"]
+        assert t["grows"] and t["bounded"] and t["verdict"] == "limit cycle"
+        # The envelope grows at about the CEA rate (658.5 1/s; measured 623 1/s: the fit spans
+        # the saturation) and the sgn non-linearity lowers the frequency by ~3 % (1960 vs 2021 Hz).
+        assert t["growth_rate_per_s"] == pytest.approx(check["max_real_part_per_s"], rel=0.15)
+        assert -5.0 < t["difference_from_cea_percent"] < 0.0
         folder = workspace / "squeal" / "teoh2013"
         for name in ("root_locus.png", "transient.png", "predict.json", "params.toml"):
             assert (folder / name).is_file()
