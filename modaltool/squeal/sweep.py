@@ -169,92 +169,35 @@ def stability_fields(params: SquealParameters, points: dict, options: dict) -> d
     return {f.name: getattr(s, f.name) for f in dataclasses.fields(s)}
 
 
-#: A response whose envelope decays slower than this (1/s) is sustained: a limit cycle. A mode of
-#: the reference model decays at about 160 1/s (zeta ~1.3 % at ~2 kHz); 20 1/s is a fall of less
-#: than a factor e over the paper's 50 ms run.
-SUSTAINED_RATE_PER_S = 20.0
-
-
-def growth_verdict(result) -> dict[str, np.ndarray]:
-    """Limit-cycle verdict of batched transients from their displacement envelope.
-
-    Stand-in until :func:`modaltool.squeal.transient.limit_cycle` is available (then it is used
-    instead). The envelope is the largest distance ``sqrt(x^2 + y^2)`` from the static equilibrium
-    in an *early* window (20-40 % of the run, after the preload step) and a *late* one (last 20 %).
-
-    Parameters
-    ----------
-    result : modaltool.squeal.transient.TransientResult
-        One run or a batch: series shaped (..., n_t).
-
-    Returns
-    -------
-    dict of str to ndarray, shape (...)
-        ``growth_rate_per_s`` = ln(late / early) / (time between the window centres), 1/s;
-        ``grows`` (bool): the response is sustained (rate > -:data:`SUSTAINED_RATE_PER_S`) or the
-        run diverged (stopped at the amplitude limit);
-        ``bounded`` (bool): the run was not stopped at the amplitude limit;
-        ``amplitude_m``: the late envelope, m;
-        ``frequency_hz``: peak of the Hann-windowed amplitude spectrum of x over the second half,
-        parabolic interpolation of the log magnitude between bins, Hz.
-    """
-    batch = np.shape(result.x_m)[:-1]
-    x = np.reshape(result.x_m, (-1, np.shape(result.x_m)[-1]))
-    r = np.hypot(x, np.reshape(result.y_m, x.shape))
-    n_t = r.shape[-1]
-    early = r[:, n_t // 5 : 2 * n_t // 5].max(axis=-1)
-    late = r[:, 4 * n_t // 5 :].max(axis=-1)
-    span_s = float(result.time_s[(9 * n_t) // 10] - result.time_s[(3 * n_t) // 10])
-    rate = np.log(late / early) / span_s
-    bounded = np.isinf(np.reshape(result.stopped_s, -1))
-    half = x[:, n_t // 2 :]
-    # Hann window: its peak is nearly Gaussian, so the parabola through the log magnitudes of
-    # three bins places it to a small fraction of a bin
-    window = np.hanning(half.shape[-1])
-    spectrum = np.abs(np.fft.rfft((half - half.mean(axis=-1, keepdims=True)) * window, axis=-1))
-    k = np.clip(np.argmax(spectrum[:, 1:], axis=-1) + 1, 1, spectrum.shape[-1] - 2)
-    rows = np.arange(spectrum.shape[0])
-    lm, l0, lp = (np.log(spectrum[rows, k + d] + 1e-300) for d in (-1, 0, 1))
-    offset = 0.5 * (lm - lp) / (lm - 2 * l0 + lp)
-    dt = float(result.time_s[1] - result.time_s[0])
-    fields = {
-        "grows": (rate > -SUSTAINED_RATE_PER_S) | ~bounded, "bounded": bounded, "amplitude_m": late,
-        "growth_rate_per_s": rate, "frequency_hz": (k + offset) / (half.shape[-1] * dt),
-    }
-    return {k: v.reshape(batch) for k, v in fields.items()}
-
-
 def transient_fields(params: SquealParameters, points: dict, options: dict) -> dict[str, np.ndarray]:
     """Point function for :func:`modaltool.squeal.runner.run_chunked`: non-linear transients at ``points``.
 
-    Uses the batched integrator :func:`modaltool.squeal.transient.simulate_batch`, started at
-    rest, over ``options["duration_s"]`` (default 0.05 s, as the paper) with step
-    ``options["dt_s"]`` (default the integrator's), ``options["batch_size"]`` points integrated
-    together (default 256), series stored at 50 kHz; verdict by :func:`growth_verdict`.
-    ``options["fixed"]`` as :func:`stability_fields`.
+    Uses the batched integrator :func:`modaltool.squeal.transient.transient_summary` (started at
+    rest; its :func:`~modaltool.squeal.transient.limit_cycle` verdict and
+    :func:`~modaltool.squeal.transient.dominant_frequency`) over ``options["duration_s"]``
+    (default 0.05 s, as the paper) with step ``options["dt_s"]`` (default the integrator's) and
+    ``options["batch_size"]`` points integrated together (default 256: one batch's series,
+    about 40 MB for 0.05 s, is in memory at a time). ``options["fixed"]`` as :func:`stability_fields`.
 
     Returns
     -------
     dict of str to ndarray, shape like the points
-        ``grows`` (bool: grows into a limit cycle), ``bounded`` (bool), ``amplitude_m`` (m),
-        ``growth_rate_per_s`` (1/s), ``frequency_hz`` (Hz, dominant frequency of the response).
+        ``grows`` (bool: the last cycles are larger than the first, a limit cycle or unbounded
+        growth), ``bounded`` (bool), ``amplitude_m`` (m), ``growth_rate_per_s`` (1/s),
+        ``frequency_hz`` (Hz, dominant frequency of the response).
     """
     from . import transient
 
     fields, mu = model_overrides(params, {**options.get("fixed", {}), **points})
-    shape = np.broadcast_shapes(np.shape(mu), *(np.shape(v) for v in fields.values()))
-    flat = {k: np.broadcast_to(v, shape).ravel() for k, v in {**fields, "mu": mu}.items()}
     kwargs = {k: options[k] for k in ("duration_s", "dt_s") if k in options}
-    size = int(options.get("batch_size", 256))
-    n = int(np.prod(shape))
-    out: dict[str, list] = {}
-    # one batch's series in memory at a time: 256 points x 0.05 s at 50 kHz is 20 MB
-    for start in range(0, n, size):
-        run = transient.simulate_batch(params, {k: v[start : start + size] for k, v in flat.items()},
-                                       sample_rate_hz=50_000.0, chunk_size=size, **kwargs)
-        for k, v in growth_verdict(run).items():
-            out.setdefault(k, []).append(v)
-    return {k: np.concatenate(v).reshape(shape) for k, v in out.items()}
+    r = transient.transient_summary(params, {**fields, "mu": mu}, chunk_size=int(options.get("batch_size", 256)), **kwargs)
+    cycle = r.limit_cycle
+    return {
+        "grows": np.asarray(cycle.grows, dtype=bool), "bounded": np.asarray(cycle.bounded, dtype=bool),
+        "amplitude_m": np.asarray(cycle.amplitude_m, dtype=float),
+        "growth_rate_per_s": np.asarray(cycle.growth_rate_per_s, dtype=float),
+        "frequency_hz": np.asarray(r.refined_hz, dtype=float),
+    }
 
 
 @dataclass(frozen=True)
