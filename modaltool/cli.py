@@ -30,6 +30,7 @@ COMMANDS: tuple[str, ...] = (
     "sweep",
     "map",
     "design",
+    "demo",
 )
 
 EXIT_USAGE = 2
