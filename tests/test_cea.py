@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from modaltool.errors import ParameterError
 from modaltool.squeal.cea import (
+    IMAG_RTOL,
     classify,
     coalescence_friction,
     critical_friction,
@@ -189,3 +192,25 @@ class TestClassify:
         assert bool(c.divergence) and not bool(c.stable)
         lam = eigenvalues(p, mu)
         assert np.any((lam.imag == 0) & (lam.real > 0))
+
+
+class TestProperties:
+    @settings(max_examples=40, deadline=None)
+    @given(
+        k_scale=st.floats(0.3, 3.0), c_scale=st.floats(0.1, 4.0),
+        theta1=st.floats(35.0, 145.0), theta2=st.floats(35.0, 145.0),
+    )
+    def test_real_part_changes_sign_at_mu_c(self, k_scale, c_scale, theta1, theta2):
+        p = TEOH2013.with_values(k1=65e6 * k_scale, k2=48e6 / k_scale, c1=1628 * c_scale, c2=1224 * c_scale,
+                                 theta1_deg=theta1, theta2_deg=theta2)
+        cf = critical_friction(p, (0.0, 2.0))
+        if cf is None:
+            # Stable over the range: every grid point, and the ends, have Re < 0.
+            assert np.all(max_real_part(p, np.linspace(0.0, 2.0, 57)) <= 0)
+            return
+        assert not cf.unstable_at_start  # damped and symmetric at mu = 0: stable there
+        eps = 1e-7 * max(cf.mu_c, 1e-3)
+        below, above = max_real_part(p, [cf.mu_c - eps, cf.mu_c + eps])
+        # Growth below IMAG_RTOL |lambda| counts as round-off (see critical_friction).
+        floor = IMAG_RTOL * np.abs(eigenvalues(p, np.linspace(0.0, 2.0, 401))).max()
+        assert below <= floor < above

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from modaltool.errors import ParameterError
 from modaltool.squeal.cea import critical_friction, eigenvalues, modes, undamped_natural_frequencies_hz
@@ -127,3 +129,19 @@ class TestErrors:
     def test_bad_damping(self, zeta):
         with pytest.raises(ParameterError, match=r"damping ratios .* must lie in \(0, 1\)"):
             fit_to_pair(1904.0, zeta, 2414.0, 0.0474, TEOH2013)
+
+
+@settings(max_examples=30, deadline=None)
+@given(k1=st.floats(10e6, 500e6), k2=st.floats(10e6, 500e6), c1=st.floats(100.0, 20000.0), c2=st.floats(100.0, 20000.0))
+def test_fit_recovers_any_model(k1, k2, c1, c2):
+    """Round trip: the modes of a known model -> the fit is exact and lists that model."""
+    truth = TEOH2013.with_values(k1=k1, k2=k2, c1=c1, c2=c2)
+    m = modes(truth, 0.0)
+    # Overdamped or nearly coincident modes are not a measured pair; the strategy rarely draws them.
+    assume(np.all(m.damping_ratio < 0.9) and np.all(m.frequency_hz > 0))
+    fit = fit_to_pair(m.natural_frequency_hz[0], m.damping_ratio[0], m.natural_frequency_hz[1], m.damping_ratio[1], truth)
+    assert fit.exact
+    closest = min(max(abs(s.values[k] / getattr(truth, k) - 1) for k in ("k1", "k2", "c1", "c2")) for s in fit.valid_solutions)
+    assert closest < 1e-6
+    # The truth is its own base, so the kept solution is the truth itself.
+    assert fit.solution.distance_to_base < 1e-6

@@ -17,7 +17,8 @@ fourth ``v^2 = T^2 - 4 (p0 + s^2)``. Eliminating ``v`` leaves a CUBIC in ``w``::
     w (T(w)^2 - 4 (p0 + s^2)) - (2 p1 - p3 T(w))^2 = 0
 
 so every exact solution is found (no multi-start search can miss one): each real root
-``w > 0`` gives two solutions ``u = +-sqrt(w)``, mirror images that swap the x and y roles.
+``w > 0`` gives two solutions ``u = +-sqrt(w)``, mirror images that swap the x and y roles
+(``w = 0``, equal damping, gives the two signs of ``v``).
 A solution is physically valid when ``k1, k2, c1, c2 > 0``. When none is, a bounded
 least-squares fit (log parameters, several starts) returns the best compromise, flagged.
 
@@ -184,7 +185,7 @@ def exact_solutions(f_hz: np.ndarray, zeta: np.ndarray, base: SquealParameters) 
     Returns
     -------
     list of dict
-        ``{'k1', 'k2', 'c1', 'c2'}`` in SI units, signs unchecked.
+        ``{'k1', 'k2', 'c1', 'c2'}`` in SI units, deduplicated; possibly non-positive (validity is checked by the caller).
     """
     # Scale time by omega_ref so that every coefficient is O(1): np.roots stays accurate.
     omega_ref = 2 * np.pi * math.sqrt(f_hz[0] * f_hz[1])
@@ -197,28 +198,36 @@ def exact_solutions(f_hz: np.ndarray, zeta: np.ndarray, base: SquealParameters) 
     t_of_w = np.array([p2 - p3**2 / 4, 0.25])  # T(w), ascending coefficients
     cubic = P.polysub(P.polymul([0.0, 1.0], P.polysub(P.polymul(t_of_w, t_of_w), [4 * q])),
                       P.polypow(P.polysub([2 * p1], p3 * t_of_w), 2))
-    found = []
+    def equations(x):
+        # Relative residuals of the four coefficient equations (p3 and p1 scale with the damping).
+        g1, g2, k11, k22 = x
+        return np.array([(g1 + g2) / p3 - 1, (k11 + k22 + g1 * g2) / p2 - 1,
+                         (g1 * k22 + g2 * k11) / p1 - 1, (k11 * k22 - s**2) / p0 - 1])
+
+    def jacobian(x):
+        g1, g2, k11, k22 = x
+        return np.array([[1 / p3, 1 / p3, 0, 0], [g2 / p2, g1 / p2, 1 / p2, 1 / p2],
+                         [k22 / p1, k11 / p1, g2 / p1, g1 / p1], [0, 0, k22 / p0, k11 / p0]])
+
+    found: list[np.ndarray] = []
     for w in P.polyroots(cubic):
-        if abs(w.imag) > 1e-9 * max(1.0, abs(w)) or w.real < 0:
+        # The roots in [0, p3^2] are tiny beside the others when the damping is light, so their
+        # absolute round-off (~1e-16 of the largest root) can flip signs or add an imaginary
+        # part: keep near-real roots, try every sign of u and v, and polish by Newton below.
+        if abs(w.imag) > 1e-9 * max(1.0, abs(w)) or w.real < -1e-9 * max(1.0, abs(w)):
             continue
-        w = w.real
+        w = max(w.real, 0.0)
         t = P.polyval(w, t_of_w)
-        if w <= 1e-14:
-            # c1 = c2: the third equation leaves v free up to the sign given by the fourth.
-            v_abs = math.sqrt(max(t**2 - 4 * q, 0.0))
-            branches = [(0.0, v_abs), (0.0, -v_abs)]
-        else:
-            u = math.sqrt(w)
-            v = (2 * p1 - p3 * t) / u
-            branches = [(u, v), (-u, -v)]
-        for u, v in branches:
-            found.append({
-                "k1": ((t - v) / 2 - a) * scale_k,
-                "k2": ((t + v) / 2 - b) * scale_k,
-                "c1": (p3 + u) / 2 * base.m * omega_ref,
-                "c2": (p3 - u) / 2 * base.m * omega_ref,
-            })
-    return found
+        u, v = math.sqrt(w), math.sqrt(max(t**2 - 4 * q, 0.0))
+        for su, sv in ((1, 1), (1, -1), (-1, 1), (-1, -1)):
+            x0 = np.array([(p3 + su * u) / 2, (p3 - su * u) / 2, (t - sv * v) / 2, (t + sv * v) / 2])
+            x = least_squares(equations, x0, jac=jacobian, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15).x
+            if np.max(np.abs(equations(x))) > 1e-10:
+                continue  # a wrong sign pairing: not a solution
+            if not any(np.allclose(x, f, rtol=1e-8, atol=1e-8 * p3) for f in found):
+                found.append(x)
+    return [{"k1": (x[2] - a) * scale_k, "k2": (x[3] - b) * scale_k,
+             "c1": x[0] * base.m * omega_ref, "c2": x[1] * base.m * omega_ref} for x in found]
 
 
 def _least_squares_best(f_hz, zeta, base: SquealParameters, starts: list[dict]) -> dict:
