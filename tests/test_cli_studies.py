@@ -212,7 +212,7 @@ def test_sweep_mu_with_transients(capsys, workspace):
     ("load", ["--load", "100,600", "--mu", "0.3"], "normal_load_n"),
 ])
 def test_sweep_speed_and_load(capsys, workspace, kind, extra, key):
-    data, _ = _json(capsys, "sweep", kind, *extra, "--duration", "0.01", "--rtol", "0.5", "--workspace", str(workspace))
+    data, _ = _json(capsys, "sweep", kind, *extra, "--duration", "0.005", "--rtol", "0.5", "--workspace", str(workspace))
     assert len(data[key]) == 2 and len(data["critical_speed_m_per_s"]) == 2
     lower, upper = np.array(data["lower_m_per_s"]), np.array(data["upper_m_per_s"])
     assert np.all(lower <= upper) and np.all(upper <= 0.4) and np.all(lower >= 0.001)
