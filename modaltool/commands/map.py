@@ -27,7 +27,9 @@ DESCRIPTION = (
     "or divergence (real eigenvalue > 0: static instability, not squeal). --transient also integrates\n"
     "the non-linear model at every point and draws the two verdicts side by side.\n"
     "Large maps run in chunks (progress bar), resume from WORKSPACE/studies/chunks/ when re-run,\n"
-    "and can run on Dask (--workers N, --scheduler ADDRESS). Results: WORKSPACE/studies/map-<kind>/."
+    "and can run on Dask (--workers N, --scheduler ADDRESS). Results: WORKSPACE/studies/map-<kind>/\n"
+    "(every point in cea_map.csv / transient_map.csv; --json includes the per-point verdicts only\n"
+    "for maps of at most 400 points)."
 )
 
 
