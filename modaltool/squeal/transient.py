@@ -236,7 +236,7 @@ def simulate(
     duration_s: float = 0.05,
     method: str = "rk23",
     *,
-    rtol: float = 1e-7,
+    rtol: float = 1e-4,
     atol: float | None = None,
     max_step: float | None = None,
     initial: np.ndarray | None = None,
@@ -257,8 +257,9 @@ def simulate(
         ``"rk23"``: scipy's Bogacki-Shampine 3(2) (the reference); ``"fast"``: the exact
         piecewise-linear step of :func:`simulate_batch` with step ``dt_s``.
     rtol : float
-        RK23 relative tolerance (the default is converged: halving it changes the limit-cycle
-        amplitude by far less than 1 %, see the tests).
+        RK23 relative tolerance. The sign switches make RK23 converge slowly (first order in the
+        switch placement): at the default, halving it changes the limit-cycle amplitude by less
+        than 1 % (see ``docs/transient.md``); each halving about doubles the run time.
     atol : float or ndarray of shape (4,), optional
         RK23 absolute tolerance on ``[x (m), y (m), x' (m/s), y' (m/s)]``; default ``rtol`` times
         the static deflection for displacements and times the deflection times the highest
@@ -543,7 +544,7 @@ def _batch_parameters(params, overrides) -> tuple[dict[str, np.ndarray], np.ndar
         low, high, unit = ranges[name]
         bad = ~(np.isfinite(a) & (a >= low) & (a <= high))
         if bad.any():
-            raise ParameterError(f"parameter {name}={a[bad].ravel()[0]!r} {unit} is outside the physical range [{low:g}, {high:g}] {unit}")
+            raise ParameterError(f"parameter {name}={float(a[bad].ravel()[0])!r} {unit} is outside the physical range [{low:g}, {high:g}] {unit}")
         arrays[name] = a
     try:
         shape = np.broadcast_shapes(*(a.shape for a in arrays.values()))
