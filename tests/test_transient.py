@@ -156,10 +156,17 @@ class TestFastIntegrator:
         params = TEOH2013.with_values(theta2_deg=145.0)
         ev = cea(params, 8.0)
         assert np.any((ev.real > 8000) & (np.abs(ev.imag) < 1e-6))
-        for method in ("fast", "rk23"):
-            r = simulate(params, 8.0, 0.01, method=method, max_amplitude_m=1e-3)
-            assert 0 < r.stopped_s < 0.01
-            assert np.all(np.isfinite(r.x_m)) and limit_cycle(r).verdict == "grows unbounded"
+        r = simulate(params, 8.0, 0.01, method="fast", max_amplitude_m=1e-3)
+        assert 0 < r.stopped_s < 0.01
+        assert np.all(np.isfinite(r.x_m)) and limit_cycle(r).verdict == "grows unbounded"
+        stop = int(r.stopped_s * 100_000)
+        assert np.all(r.x_m[stop + 1:] == r.x_m[-1])
+
+    def test_both_paths_stop_at_the_amplitude_cap(self):
+        # The growing preset at mu = 0.5 crosses 10 um during its linear growth, about 4 ms in.
+        stops = [simulate(TEOH2013, 0.5, 0.006, method=m, max_amplitude_m=1e-5).stopped_s for m in ("rk23", "fast")]
+        assert 1e-3 < stops[0] < 6e-3
+        assert stops[1] == pytest.approx(stops[0], abs=2e-5)  # output sample 10 us
 
 
 class TestPresetPhysics:
