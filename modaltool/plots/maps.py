@@ -60,7 +60,7 @@ def _draw_cea(ax, study_map) -> None:
 
 def _draw_transient(ax, study_map) -> None:
     _categories(ax, study_map.x, study_map.y, study_map.fields["grows"].astype(int), [STABLE, GROWS],
-                ["decays", "grows (limit cycle)"])
+                ["decays", "grows (limit cycle or unbounded)"])
     _axes_labels(ax, study_map, "transient")
 
 
