@@ -213,6 +213,16 @@ class TestPresetPhysics:
         assert np.all(limit_cycle(runs).verdict[below] == "decays")
 
 
+    def test_rk23_same_verdict_below_mu_c(self, fast_runs):
+        # Below mu_c the velocities stay under the belt's: no switch, RK23 is cheap even at a
+        # tight tolerance (at 1e-4 its absolute tolerance, 1e-10 m, damps the decayed tail).
+        mus, runs = fast_runs
+        k = int(np.flatnonzero(mus == 0.4)[0])
+        rk = limit_cycle(simulate(TEOH2013, 0.4, rtol=1e-7))
+        assert rk.verdict == limit_cycle(runs).verdict[k] == "decays"
+        assert rk.growth_rate_per_s == pytest.approx(limit_cycle(runs).growth_rate_per_s[k], rel=0.02)
+
+
 class TestLowSlidingSpeed:
     def test_limit_cycle_below_mu_c(self, low_speed_runs):
         # At VB = 1 mm/s the preload step already drives the velocities past the belt, the
@@ -232,6 +242,12 @@ class TestLowSlidingSpeed:
         # towards the fast path); frequencies agree to 0.01 %.
         assert limit_cycle(rk).amplitude_m == pytest.approx(limit_cycle(fast).amplitude_m, rel=0.03)
         assert dominant_frequency(rk)[1] == pytest.approx(dominant_frequency(fast)[1], rel=5e-4)
+
+    def test_rk23_converged(self, low_speed_runs):
+        # Halving the tolerance moves the limit-cycle amplitude by 0.8 % (issue #5: < 1 %).
+        rk, _ = low_speed_runs
+        finer = simulate(LOW_VB, 0.3, method="rk23", rtol=5e-5)
+        assert limit_cycle(finer).amplitude_m == pytest.approx(limit_cycle(rk).amplitude_m, rel=0.01)
 
 
 class TestSpectrumAndEnvelope:
