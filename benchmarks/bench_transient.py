@@ -61,7 +61,13 @@ def main() -> None:
     fast_map = fast * n_map / idx.size
     counts = {v: int(np.sum(summary.limit_cycle.verdict == v)) for v in ("decays", "limit cycle", "grows unbounded")}
     print(f"fast: {fast:.1f} s for {idx.size} points -> {fast_map:.1f} s for the map ({fast_map / n_map * 1e3:.2f} ms per point); verdicts {counts}")
-    print(f"speed-up over RK23 per point: {rk_per_point * n_map / fast_map:.0f}x")
+    print(f"speed-up over RK23 per point (sample mean): {rk_per_point * n_map / fast_map:.0f}x")
+    # RK23's cost depends on the verdict (a decaying run has no switch; a limit cycle switches
+    # every cycle): weight its time per verdict by the map's verdict counts. A verdict RK23 was not
+    # timed on gets the cheapest sampled time (a lower bound of RK23's cost, so of the ratio).
+    per_verdict = {v: np.mean([t for t, w in zip(rk_time, rk_verdicts) if w == v]) for v in set(rk_verdicts)}
+    weighted = sum(per_verdict.get(v, min(rk_time)) * c for v, c in counts.items()) * n_map / idx.size
+    print(f"RK23 weighted by verdict: {weighted / 3600:.1f} h for the map -> speed-up {weighted / fast_map:.0f}x")
 
 
 if __name__ == "__main__":

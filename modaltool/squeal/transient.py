@@ -26,7 +26,6 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 import scipy.integrate
-import scipy.linalg
 
 from ..errors import DimensionError, ParameterError
 from .model import PARAMETER_RANGES, TEOH2013, SquealParameters, friction_stiffness, state_matrix, system_matrices
@@ -483,10 +482,30 @@ def _discrete_steps(system: PiecewiseSystem, dt: float) -> tuple[np.ndarray, np.
     d = np.ones((n, 1, 5))
     d[..., 2:4] = 1.0 / np.asarray(omega).reshape(n, 1, 1)
     scaled = d[..., :, None] * aug / d[..., None, :]
-    half = scipy.linalg.expm(scaled * (dt / 2))
+    half = _expm_stacked(scaled * (dt / 2))
     full = half @ half
     unscale = lambda e: e / d[..., :, None] * d[..., None, :]  # noqa: E731
     return unscale(full)[..., :4, :].reshape(n * 16, 4, 5), unscale(half)[..., 2:4, :].reshape(n * 16, 2, 5)
+
+
+def _expm_stacked(a: np.ndarray, order: int = 12) -> np.ndarray:
+    """Matrix exponential of a stack (..., n, n): Taylor series after scaling to norm <= 1/4.
+
+    ``scipy.linalg.expm`` loops over a stack in Python (6 s for 16384 5 x 5 matrices); here the
+    scaled steps have norms of about 0.01, where 12 Taylor terms are exact to rounding
+    (remainder below ``0.25**13 / 13! = 4e-18``), and every operation is one batched matmul.
+    """
+    norm = np.max(np.sum(np.abs(a), axis=-2))
+    squarings = max(0, math.ceil(math.log2(norm / 0.25))) if norm > 0 else 0
+    a = a / 2.0**squarings
+    term = np.broadcast_to(np.eye(a.shape[-1]), a.shape).copy()
+    result = term.copy()
+    for k in range(1, order + 1):
+        term = term @ a / k
+        result += term
+    for _ in range(squarings):
+        result = result @ result
+    return result
 
 
 def _highest_frequency(system: PiecewiseSystem) -> np.ndarray:
