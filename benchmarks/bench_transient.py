@@ -56,7 +56,7 @@ def main() -> None:
 
     idx = np.arange(n_map) if args.full else rng.choice(n_map, min(args.points, n_map), replace=False)
     start = time.perf_counter()
-    summary = transient_summary(TEOH2013, {"theta1_deg": t1[idx], "theta2_deg": t2[idx], "mu": args.mu}, chunk_size=idx.size)
+    summary = transient_summary(TEOH2013, {"theta1_deg": t1[idx], "theta2_deg": t2[idx], "mu": args.mu}, chunk_size=1024)
     fast = time.perf_counter() - start
     fast_map = fast * n_map / idx.size
     counts = {v: int(np.sum(summary.limit_cycle.verdict == v)) for v in ("decays", "limit cycle", "grows unbounded")}

@@ -326,7 +326,7 @@ def simulate_batch(
     sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ,
     initial: np.ndarray | None = None,
     max_amplitude_m: float = DEFAULT_MAX_AMPLITUDE_M,
-    chunk_size: int = 2048,
+    chunk_size: int = 512,
     chunk_callback: Callable[[int, int], None] | None = None,
 ) -> TransientResult:
     """Transients of many parameter sets at once (the fast path), every series kept.
@@ -355,7 +355,8 @@ def simulate_batch(
     max_amplitude_m : float, m
         A run whose displacement exceeds this stops (``stopped_s``) and is held.
     chunk_size : int
-        Points integrated together (memory about ``chunk_size * 1.5`` kB for the step matrices).
+        Points integrated together: memory about three float64 copies of ``chunk_size * 4 * n_t`` (250 MB for 512
+        points of 0.05 s at 100 kHz) for the series and 1.5 kB per point for the step matrices.
     chunk_callback : callable(done, total), optional
         Called after every chunk with the number of points done and the total (progress bars).
 
@@ -389,7 +390,7 @@ def transient_summary(
     sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ,
     initial: np.ndarray | None = None,
     max_amplitude_m: float = DEFAULT_MAX_AMPLITUDE_M,
-    chunk_size: int = 2048,
+    chunk_size: int = 512,
     chunk_callback: Callable[[int, int], None] | None = None,
 ) -> TransientSummary:
     """:func:`limit_cycle` and :func:`dominant_frequency` of a batch, chunk by chunk, no series kept.
