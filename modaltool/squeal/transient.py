@@ -376,7 +376,7 @@ def simulate_batch(
     series = series.reshape(shape + series.shape[1:])
     return TransientResult(
         result.time_s, series[..., 0, :], series[..., 1, :], series[..., 2, :], series[..., 3, :],
-        equilibrium.reshape(shape + (2,)), stopped.reshape(shape), _unbroadcast(p, shape), _scalar(mu),
+        equilibrium.reshape(shape + (2,)), stopped.reshape(shape), _broadcast_params(p, shape), _scalar(mu),
         "fast", result.step_s,
     )
 
@@ -412,7 +412,7 @@ def transient_summary(
         flags["grows"][chunk], flags["bounded"][chunk], verdict[chunk] = cycle.grows, cycle.bounded, cycle.verdict
     r = {k: v.reshape(shape) for k, v in (fields | flags).items()}
     cycle = LimitCycle(r["growth_rate_per_s"], r["amplitude_m"], r["grows"], r["bounded"], verdict.reshape(shape))
-    return TransientSummary(cycle, r["peak_hz"], r["refined_hz"], r["stopped_s"], _unbroadcast(p, shape), mu)
+    return TransientSummary(cycle, r["peak_hz"], r["refined_hz"], r["stopped_s"], _broadcast_params(p, shape), mu)
 
 
 def _chunked_runs(p, mu, shape, duration_s, dt_s, sample_rate_hz, initial, max_amplitude_m, chunk_size, chunk_callback):
@@ -522,7 +522,7 @@ def _result(time_s, z, system, stopped, p, mu, method, step_s, shape) -> Transie
     return TransientResult(
         time_s, z[..., 0] - eq[..., 0, None], z[..., 1] - eq[..., 1, None], z[..., 2], z[..., 3],
         eq[..., :2], np.asarray(stopped).reshape(shape),
-        p if isinstance(p, SquealParameters) else _unbroadcast(p, shape), _scalar(mu), method, step_s,
+        p if isinstance(p, SquealParameters) else _broadcast_params(p, shape), _scalar(mu), method, step_s,
     )
 
 
@@ -586,7 +586,7 @@ def _initial_state(initial, shape) -> np.ndarray:
         raise DimensionError(f"initial state of shape {z0.shape} does not broadcast to the batch {shape + (4,)}") from None
 
 
-def _unbroadcast(p: Mapping[str, np.ndarray], shape: tuple[int, ...]) -> dict[str, np.ndarray]:
+def _broadcast_params(p: Mapping[str, np.ndarray], shape: tuple[int, ...]) -> dict[str, np.ndarray]:
     return {k: np.broadcast_to(np.asarray(v), shape) for k, v in p.items()}
 
 
