@@ -11,7 +11,8 @@ side. Not a test (pytest does not collect benchmarks/).
   from the column with the largest modal constants for it. Its fastest configuration: one BLAS
   thread (threadpoolctl), 10-15x faster than two threads on this machine.
 * SDynPy PolyPy: when importable (``pip install sdynpy`` into the benchmark's environment,
-  ``QT_QPA_PLATFORM=offscreen``); skipped with a note otherwise.
+  ``QT_QPA_PLATFORM=offscreen``): polynomial orders 2..N, the stable poles closest to the true
+  frequencies, ``compute_shapes``; skipped with a note otherwise.
 
 Usage: ``python benchmarks/bench_fit.py [--quick] [--order N] [--skip-sdypy]``
 """
@@ -112,13 +113,32 @@ def run_sdypy(frf: FRFSet, band, order: int, targets):
     return wall, fn, zeta, shapes, len(per_column) - len(usable)
 
 
-def run_sdynpy(frf: FRFSet, band, order: int):
+def run_sdynpy(frf: FRFSet, band, order: int, targets):
+    """SDynPy PolyPy: poles for polynomial orders 2..order, then, as for sdypy-EMA, the fully stable
+    pole of the highest order closest to each true frequency (SDynPy has no automatic picker),
+    then its multi-reference LSFD (``compute_shapes``). One BLAS thread."""
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
     try:
-        import sdynpy  # noqa: F401
+        import sdynpy as sdpy
     except ImportError:
         return None
-    return "installed but not wired: SDynPy has no non-interactive pole picker (see library-notes.md)"
+    from threadpoolctl import threadpool_limits
+
+    resp = sdpy.coordinate_array(node=[d.node for d in frf.response_dofs], direction=3)
+    ref = sdpy.coordinate_array(node=[d.node for d in frf.reference_dofs], direction=3)
+    data = sdpy.data_array(sdpy.data.FunctionTypes.FREQUENCY_RESPONSE_FUNCTION, np.array(frf.frequency_hz),
+                           np.array(frf.frf), sdpy.coordinate.outer_product(resp, ref))
+    t0, c0 = time.perf_counter(), time.process_time()
+    with threadpool_limits(limits=1, user_api="blas"), contextlib.redirect_stdout(io.StringIO()):
+        polypy = sdpy.PolyPy(data, band[0], band[1], displacement_derivative=2)
+        polypy.compute_poles(np.arange(2, order + 1))
+        top = polypy.pole_list[0]  # highest order first
+        stable = np.flatnonzero(top["freq_stable"] & top["damp_stable"] & top["part_stable"])
+        pick = [int(stable[np.argmin(np.abs(top["omega"][stable] / (2 * np.pi) - f))]) for f in targets]
+        polypy.compute_shapes(top[pick])
+    wall = (time.perf_counter() - t0, time.process_time() - c0)
+    shapes = np.asarray(polypy.shapes.shape_matrix).T  # (n_dofs, n_modes), nodes in response order
+    return wall, top["omega"][pick] / (2 * np.pi), top["zeta"][pick], shapes
 
 
 def main() -> None:
@@ -139,14 +159,18 @@ def main() -> None:
     if not args.skip_sdypy:
         wall, gf, gz, gs, failed = run_sdypy(frf, band, order, fn)
         rows.append(("sdypy-EMA", wall, *accuracy(fn, zeta, shapes, gf, gz, gs), f"1 BLAS thread, {size[1]} columns, {failed} failed"))
-    note = run_sdynpy(frf, band, order)
+    sdynpy = run_sdynpy(frf, band, order, fn)
+    if sdynpy is not None:
+        wall, gf, gz, gs = sdynpy
+        rows.append(("SDynPy", wall, *accuracy(fn, zeta, shapes, gf, gz, gs), "PolyPy, 1 BLAS thread, true frequencies as guesses"))
     print()
     print(f"{'library':<11} {'wall s':>8} {'ratio':>7} {'CPU s':>8} {'ratio':>7} {'max df %':>9} {'max dz %':>9} {'min MAC':>8} {'missed':>6}  notes")
     base_wall, base_cpu = rows[0][1]
     for name, (wall, cpu), ferr, zerr, m, missed, notes in rows:
         print(f"{name:<11} {wall:>8.2f} {wall / base_wall:>6.1f}x {cpu:>8.2f} {cpu / base_cpu:>6.1f}x "
               f"{ferr:>9.4f} {zerr:>9.3f} {m:>8.5f} {missed:>6}  {notes}")
-    print(f"SDynPy PolyPy: {note or 'skipped: not importable here (pip install sdynpy into a separate benchmark venv)'}")
+    if sdynpy is None:
+        print("SDynPy PolyPy: skipped, not importable here (pip install sdynpy into a separate benchmark venv)")
 
 
 if __name__ == "__main__":
