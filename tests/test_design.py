@@ -65,8 +65,21 @@ def test_not_found_is_none(guidance):
 def test_stable_model_needs_nothing():
     g = design_guidance(TEOH2013, mu_worst=0.3)
     assert g.stable_now
-    for change in g.changes:
+    damping, *stiffnesses = g.changes
+    # below the undamped coalescence (mu 0.4286) the model is stable without any damping
+    assert damping.required == 0.0
+    for change in stiffnesses:
         assert change.required == pytest.approx(change.present)
+
+
+def test_damping_needed_can_be_below_the_larger_present_ratio():
+    """Unequal dampers (4.4 %, 6.2 %) squeal at mu = 0.5 where equal ones of 5.9 % do not."""
+    p = TEOH2013.with_values(k1=154.243e6, k2=180.633e6, c1=5219.7, c2=7227.0)
+    g = design_guidance(p, mu_worst=0.5)
+    assert not g.stable_now
+    damping = g.changes[0]
+    assert damping.required < max(g.present_damping_ratio)
+    assert damping.required == pytest.approx(0.0586, abs=5e-4)
 
 
 def test_first_stable_at_start_and_never():

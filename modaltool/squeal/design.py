@@ -12,7 +12,8 @@ with the CEA, each on its own, the rest of the model held:
 - contact stiffness: the largest common factor on ``k3, k4`` (below 1) that is stable.
 
 Each requirement is the stability boundary found by brentq between the last unstable and the
-first stable value of a scan that starts at the present design and moves away from it.
+first stable value of a scan: from zero damping upward for the damping, from the present design
+outward for the stiffnesses.
 """
 
 from __future__ import annotations
@@ -157,7 +158,9 @@ def design_guidance(params: SquealParameters, mu_worst: float = 0.5, max_zeta: f
     up = np.geomspace(1.0, max_factor, SCAN_POINTS)
     down = np.geomspace(1.0, 1.0 / max_factor, SCAN_POINTS)
     changes = (
-        _lever(params, "damping", "zeta", zeta_now, [np.linspace(zeta_now, max_zeta, SCAN_POINTS)], mu_worst),
+        # from no damping up: the smallest stable ratio, which may lie below the present larger one
+        # (a design with unequal dampers can squeal where equal ones of the smaller value would not)
+        _lever(params, "damping", "zeta", zeta_now, [np.linspace(0.0, max_zeta, SCAN_POINTS)], mu_worst),
         _lever(params, "x-mode stiffness k1", "k1", params.k1, [params.k1 * up, params.k1 * down], mu_worst),
         _lever(params, "y-mode stiffness k2", "k2", params.k2, [params.k2 * up, params.k2 * down], mu_worst),
         _lever(params, "contact stiffness", "contact_scale", 1.0, [np.geomspace(1.0, 1e-3, SCAN_POINTS)], mu_worst),
