@@ -69,3 +69,14 @@ def test_every_public_function_has_a_docstring():
 def test_cli_reference_is_current():
     text = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
     assert text == render_cli_reference(), "docs/cli.md is stale: run python -m modaltool.clidoc > docs/cli.md"
+
+
+def test_readme_library_example_runs(monkeypatch):
+    """The README's Python example is real: it runs on the bundled fixture and gives the pair."""
+    monkeypatch.chdir(ROOT)
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    assert namespace["crit"].mu_c == pytest.approx(0.4847, abs=1e-3)
+    assert sorted(round(f) for f in namespace["modes"].natural_frequencies_hz[list(namespace["pair"].mode_indices)]) == [1904, 2414]
