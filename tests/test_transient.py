@@ -115,6 +115,17 @@ class TestFastIntegrator:
         np.testing.assert_allclose(r.y_m, exact[:, 1] - eq[1], atol=1e-9 * scale)
         np.testing.assert_allclose(r.vx_m_per_s, exact[:, 2], atol=1e-9 * scale * 2e4)
 
+    def test_steady_sliding_shortcut_equals_switching_steps(self):
+        # Runs that never reach a belt velocity take one exact step per sample; stepping them at
+        # dt with the sign logic must give the same series (both exact, rounding apart).
+        from modaltool.squeal.transient import _steady_sliding_response, _switching_response
+
+        system = piecewise_system({k: np.atleast_1d(v) for k, v in TEOH2013.to_dict().items()}, np.array([0.2]))
+        out = np.empty((201, 1, 4))
+        assert _steady_sliding_response(system, np.zeros((1, 4)), 1e-5, 1.0, out)[0]
+        stepped, _ = _switching_response(system, np.zeros((1, 4)), 1e-6, 201, 10, 1.0)
+        np.testing.assert_allclose(stepped, out, rtol=0, atol=1e-9 * np.abs(out).max(axis=(0, 1)))
+
     def test_rk23_agrees_in_the_linear_regime(self):
         f = simulate(TEOH2013, 0.2, 0.005, method="fast", sample_rate_hz=50_000)
         scale = np.abs(f.y_m).max()

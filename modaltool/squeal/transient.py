@@ -438,9 +438,47 @@ def _chunked_runs(p, mu, shape, duration_s, dt_s, sample_rate_hz, initial, max_a
 
 def _integrate_exact(system: PiecewiseSystem, z0: np.ndarray, dt: float, n_out: int, every: int,
                      max_amplitude_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact piecewise-linear stepping of a flat batch; states (n_points, n_out, 4) and stop times."""
+    """Exact piecewise-linear response of a flat batch; states (n_points, n_out, 4) and stop times.
+
+    Every run is first propagated as if it stayed in steady sliding (pattern 0, one exact step
+    per output sample); the runs whose velocities then never reach a belt component are exact
+    as they are (most points of a map decay so), the others are stepped with switching.
+    """
     n = z0.shape[0]
-    step, half = _discrete_steps(system, dt)
+    out = np.empty((n_out, n, 4))
+    stopped = np.full(n, math.inf)
+    switching = ~_steady_sliding_response(system, z0, dt * every, max_amplitude_m, out)
+    if switching.any():
+        sub = PiecewiseSystem(*(getattr(system, f)[switching] for f in ("state_matrices", "forcing", "thresholds", "equilibrium")))
+        out[:, switching], stopped[switching] = _switching_response(sub, z0[switching], dt, n_out, every, max_amplitude_m)
+    return out.transpose(1, 0, 2), stopped
+
+
+def _steady_sliding_response(system: PiecewiseSystem, z0: np.ndarray, h: float, max_amplitude_m: float,
+                             out: np.ndarray) -> np.ndarray:
+    """Fill ``out`` (n_out, n, 4) with the pattern-0 response at step ``h``; True where it is the answer."""
+    e = _augmented_exponentials(system, h, patterns=[0])[:, 0]
+    m, c = e[:, :4, :4], e[:, :4, 4]
+    out[0] = z0
+    for k in range(1, out.shape[0]):
+        out[k] = np.einsum("pij,pj->pi", m, out[k - 1]) + c
+    v = out[..., 2:]
+    # Samples under-read a sine's peak by at most a factor cos(pi f / fs); 5 % more for safety.
+    f_over_fs = _highest_frequency(system) * h / (2 * np.pi)
+    factor = np.where(f_over_fs < 0.25, 1.05 / np.cos(np.pi * np.minimum(f_over_fs, 0.25)), np.inf)
+    peak = v.max(axis=0) + (factor[:, None] - 1) * np.abs(v).max(axis=0)
+    th = system.thresholds
+    below = (peak[:, 0] < np.minimum(th[:, 0], th[:, 1])) & (peak[:, 1] < np.minimum(th[:, 2], th[:, 3]))
+    return below & (np.abs(out[..., :2] - system.equilibrium[:, :2]).max(axis=(0, 2)) <= max_amplitude_m)
+
+
+def _switching_response(system: PiecewiseSystem, z0: np.ndarray, dt: float, n_out: int, every: int,
+                        max_amplitude_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Step ``dt`` with the sign pattern of the predicted mid-step velocity; (n_out, n, 4) and stop times."""
+    n = z0.shape[0]
+    half = _augmented_exponentials(system, dt / 2)
+    step = (half @ half)[..., :4, :].reshape(n * 16, 4, 5)
+    half = half[..., 2:4, :].reshape(n * 16, 2, 5)
     step_m, step_c = np.ascontiguousarray(step[..., :4]), np.ascontiguousarray(step[..., 4])
     half_m, half_c = np.ascontiguousarray(half[..., :4]), np.ascontiguousarray(half[..., 4])
     base = np.arange(n) * 16
@@ -464,29 +502,23 @@ def _integrate_exact(system: PiecewiseSystem, z0: np.ndarray, dt: float, n_out: 
             rows = (base[new][:, None] + np.arange(16)).ravel()
             step_m[rows], step_c[rows] = np.eye(4), 0.0
             half_m[rows], half_c[rows] = np.eye(4)[2:], 0.0
-    return out.transpose(1, 0, 2), stopped
+    return out, stopped
 
 
-def _discrete_steps(system: PiecewiseSystem, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact affine steps ``[expm(A_s h) | Gamma_s b]`` for h = dt (rows 0-3) and h = dt/2 (velocity rows).
-
-    Returns arrays of shape (n_points * 16, 4, 5) and (n_points * 16, 2, 5).
-    """
-    A, b = system.state_matrices, system.forcing
-    n = A.shape[0]
-    aug = np.zeros((n, 16, 5, 5))
+def _augmented_exponentials(system: PiecewiseSystem, h: float, patterns: Any = slice(None)) -> np.ndarray:
+    """Exact affine steps ``[[expm(A_s h), Gamma_s b], [0, 1]]``, shape (n_points, n_patterns, 5, 5)."""
+    A, b = system.state_matrices[:, patterns], system.forcing
+    n, n_pat = A.shape[:2]
+    aug = np.zeros((n, n_pat, 5, 5))
     aug[..., :4, :4] = A
     aug[..., :4, 4] = b[:, None, :]
     # Scale velocities by the highest undamped angular frequency so that both halves of the
-    # state are of one size: expm's scaling-and-squaring then sees a balanced matrix.
+    # state are of one size: the Taylor series then sees a balanced matrix.
     omega = _highest_frequency(system)
     d = np.ones((n, 1, 5))
     d[..., 2:4] = 1.0 / np.asarray(omega).reshape(n, 1, 1)
-    scaled = d[..., :, None] * aug / d[..., None, :]
-    half = _expm_stacked(scaled * (dt / 2))
-    full = half @ half
-    unscale = lambda e: e / d[..., :, None] * d[..., None, :]  # noqa: E731
-    return unscale(full)[..., :4, :].reshape(n * 16, 4, 5), unscale(half)[..., 2:4, :].reshape(n * 16, 2, 5)
+    e = _expm_stacked(d[..., :, None] * aug / d[..., None, :] * h)
+    return e / d[..., :, None] * d[..., None, :]
 
 
 def _expm_stacked(a: np.ndarray, order: int = 12) -> np.ndarray:
