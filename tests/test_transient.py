@@ -124,7 +124,8 @@ class TestFastIntegrator:
         out = np.empty((201, 1, 4))
         assert _steady_sliding_response(system, np.zeros((1, 4)), 1e-5, 1.0, out)[0]
         stepped, _ = _switching_response(system, np.zeros((1, 4)), 1e-6, 201, 10, 1.0)
-        np.testing.assert_allclose(stepped, out, rtol=0, atol=1e-9 * np.abs(out).max(axis=(0, 1)))
+        scale = np.abs(out).max(axis=(0, 1))
+        np.testing.assert_allclose(stepped / scale, out / scale, rtol=0, atol=1e-9)
 
     def test_rk23_agrees_in_the_linear_regime(self):
         f = simulate(TEOH2013, 0.2, 0.005, method="fast", sample_rate_hz=50_000)
