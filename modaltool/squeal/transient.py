@@ -487,12 +487,21 @@ def _switching_response(system: PiecewiseSystem, z0: np.ndarray, dt: float, n_ou
     z = np.array(z0, dtype=float)
     out[0] = z
     stopped = np.full(n, math.inf)
+    i = base + sign_pattern(z[:, 2:], thresholds)
     for k in range(1, n_out):
         for _ in range(every):
-            i = base + sign_pattern(z[:, 2:], thresholds)
-            v_half = np.einsum("pij,pj->pi", half_m[i], z) + half_c[i]
-            i = base + sign_pattern(v_half, thresholds)
-            z = np.einsum("pij,pj->pi", step_m[i], z) + step_c[i]
+            z_new = np.einsum("pij,pj->pi", step_m[i], z) + step_c[i]
+            i_end = base + sign_pattern(z_new[:, 2:], thresholds)
+            # Only the (few) steps whose pattern changes need the mid-step velocity: redo them
+            # with the pattern found there.
+            sw = np.flatnonzero(i_end != i)
+            if sw.size:
+                zs, j = z[sw], i[sw]
+                v_half = np.einsum("pij,pj->pi", half_m[j], zs) + half_c[j]
+                j = base[sw] + sign_pattern(v_half, thresholds[sw])
+                z_new[sw] = np.einsum("pij,pj->pi", step_m[j], zs) + step_c[j]
+                i_end[sw] = base[sw] + sign_pattern(z_new[sw, 2:], thresholds[sw])
+            z, i = z_new, i_end
         out[k] = z
         big = np.max(np.abs(z[:, :2] - eq), axis=1) > max_amplitude_m
         new = big & np.isinf(stopped)
