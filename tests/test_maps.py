@@ -1,5 +1,6 @@
 """Study figures: categories, counts in legends, side-by-side comparison; headless (Agg, no pyplot)."""
 
+import subprocess
 import sys
 
 import numpy as np
@@ -82,5 +83,13 @@ def test_design_figure_lines():
     assert np.abs(x7[-n // 5:]).max() < np.abs(x7[n // 10: n // 5]).max()
 
 
-def test_no_pyplot():
-    assert "matplotlib.pyplot" not in sys.modules
+def test_drawing_does_not_import_pyplot():
+    # in a fresh interpreter: sdypy-EMA, imported by other tests, pulls pyplot in at import
+    code = (
+        "import sys; from modaltool.plots import maps; from modaltool.squeal.sweep import cop_map; "
+        "from modaltool.squeal.model import TEOH2013; import numpy as np; "
+        "maps.map_figure(cop_map(TEOH2013, 0.5, np.arange(35.0, 146.0, 10.0))); "
+        "print('matplotlib.pyplot' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
