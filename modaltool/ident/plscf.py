@@ -38,8 +38,6 @@ Implementation notes (why it is fast)
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -317,14 +315,6 @@ def _poles_of(m: np.ndarray, order: int, n_ref: int, dt: float) -> tuple[np.ndar
     return poles, participation * (np.abs(big) / big)[None, :]
 
 
-def _worker_count() -> int:
-    """Threads for the per-order eigenvalue problems: the cores this process may use."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not on Linux
-        return max(1, os.cpu_count() or 1)
-
-
 def plscf(
     frf: FRFSet,
     max_order: int,
@@ -388,16 +378,16 @@ def plscf(
     dt = 1.0 / (2.0 * hi)
     theta = 2 * np.pi * frf.frequency_hz[keep] * dt
     wanted = set(order_list.tolist())
-    # Many small dense problems: BLAS threads only add contention (10x slower measured with two
-    # OpenBLAS threads on a shared 2-core machine), so BLAS runs on one thread and the orders'
-    # eigenvalue problems (most of the time; LAPACK releases the GIL) run side by side instead.
+    poles, participation = [], []
+    # many small dense problems: BLAS threads only add contention (10x slower measured with two
+    # OpenBLAS threads on a shared 2-core machine), so the whole estimate runs on one; Python
+    # threads over the orders were tried too and gave nothing (the LAPACK calls serialise)
     with threadpool_limits(limits=1, user_api="blas"):
-        reduced = [(order, m) for order, m in _reduced_normal_equations(h, v, theta, n) if order in wanted]
-        with ThreadPoolExecutor(max_workers=_worker_count()) as pool:
-            # largest problems first so the threads finish together
-            solved = dict(pool.map(lambda om: (om[0], _poles_of(om[1], om[0], n_ref, dt)), reduced[::-1]))
-    poles = [solved[order][0] for order, _ in reduced]
-    participation = [solved[order][1] for order, _ in reduced]
+        for order, m in _reduced_normal_equations(h, v, theta, n):
+            if order in wanted:
+                p, l = _poles_of(m, order, n_ref, dt)
+                poles.append(p)
+                participation.append(l)
     return PolesByOrder(
         orders=order_list,
         poles=tuple(poles),
