@@ -10,6 +10,7 @@ in it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -107,7 +108,7 @@ def limit_cycle(result: Any) -> LimitCycle:
     return LimitCycle(growth, amplitude, grows, bounded, verdict.astype(object))
 
 
-def dominant_frequency(result: Any, start_s: float = 0.0, zero_pad: int = 16) -> tuple[Any, Any]:
+def dominant_frequency(result: Any, start_s: float = 0.0, zero_pad: int = 4) -> tuple[Any, Any]:
     """Frequency of the spectrum peak of a transient, at the run's resolution and refined.
 
     The spectrum is the summed power ``|X|^2 + |Y|^2`` of the Hann-windowed displacements from
@@ -119,15 +120,16 @@ def dominant_frequency(result: Any, start_s: float = 0.0, zero_pad: int = 16) ->
     start_s : float, s
         Analyse from this time (0: the whole run, as the paper's 0.05 s spectra).
     zero_pad : int
-        Zero-padding factor of the refined spectrum (>= 1).
+        Zero-padding factor of the refined spectrum (>= 1; rounded up to a power-of-two length).
+        At 4 the refined frequency of a clean tone is within 0.01 Hz for 0.05 s.
 
     Returns
     -------
     peak_hz : float or ndarray of shape (...), Hz
         Largest bin of the plain FFT: resolution ``1 / T`` (20 Hz for 0.05 s).
     refined_hz : float or ndarray of shape (...), Hz
-        Peak of the ``zero_pad`` times zero-padded spectrum, refined by a parabola through the
-        log power of the largest bin and its neighbours.
+        Peak of the zero-padded spectrum, refined by a parabola through the log power of the
+        largest bin and its neighbours.
     """
     t, x, y = _series(result)
     if not (isinstance(zero_pad, (int, np.integer)) and zero_pad >= 1):
@@ -140,7 +142,8 @@ def dominant_frequency(result: Any, start_s: float = 0.0, zero_pad: int = 16) ->
     window = np.hanning(t.size)
     seg = [(s - s.mean(axis=-1, keepdims=True)) * window for s in (x, y)]
     peak_hz = _peak_bin(seg, t.size, dt)[1]
-    n_pad = t.size * zero_pad
+    # A power of two: 5001 samples (0.05 s at 100 kHz) has the prime factor 1667, slow to transform.
+    n_pad = 1 << math.ceil(math.log2(t.size * zero_pad))
     k, _, power = _peak_bin(seg, n_pad, dt)
     k = np.clip(k, 1, power.shape[-1] - 2)
     lp = np.log(np.maximum(np.take_along_axis(power, np.stack([k - 1, k, k + 1], axis=-1), axis=-1), np.finfo(float).tiny))
