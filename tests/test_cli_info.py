@@ -81,3 +81,17 @@ def test_bad_file_exits_2_with_one_line(tmp_path, capsys, content, message):
 def test_missing_file(tmp_path, capsys):
     assert main(["info", str(tmp_path / "nothere.uff")]) == 2
     assert capsys.readouterr().err == f"modaltool: error: {tmp_path / 'nothere.uff'}: no such file\n"
+
+
+def test_long_runs_of_one_dataset_type_are_summarised(capsys):
+    from conftest import FIXTURES
+
+    from modaltool.cli import main
+
+    path = str(FIXTURES / "drum_0.6MPa_2ref_noisy.uff")
+    assert main(["info", path]) == 0
+    short = capsys.readouterr().out
+    assert "... 69 more like these (--all lists them)" in short
+    assert main(["info", path, "--all"]) == 0
+    full = capsys.readouterr().out
+    assert "4+X/36+X" in full and "4+X/36+X" not in short

@@ -19,6 +19,11 @@ With --json the per-file descriptions are printed under the key "files"."""
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("files", nargs="+", metavar="FILE", help="UFF (58/58b, 55, 15, 2411, 164...) or CSV files")
+    parser.add_argument("--all", action="store_true", help=f"list every dataset (default: the first {SHOWN_PER_TYPE} of each type in a row)")
+
+
+#: Consecutive datasets of one type listed before the rest are summarised in one line.
+SHOWN_PER_TYPE = 3
 
 
 def _dataset_line(d: dict) -> str:
@@ -39,11 +44,21 @@ def _dataset_line(d: dict) -> str:
     return ", ".join([d["name"], *details])
 
 
-def _report(console: Console, info: dict) -> None:
+def _report(console: Console, info: dict, show_all: bool) -> None:
     count = f", {info['n_datasets']} datasets" if info["format"] == "uff" else ""
     console.echo(f"{info['path']} ({info['format'].upper()}{count}): {info['holds']}")
+    run_type, run_length, hidden = None, 0, 0
     for d in info["datasets"]:
-        console.echo(f"  {d['index']:>4}  {d['type']:>5}  {_dataset_line(d)}")
+        run_type, run_length = d["type"], (run_length + 1 if d["type"] == run_type else 1)
+        if show_all or run_length <= SHOWN_PER_TYPE:
+            if hidden:
+                console.echo(f"        ... {hidden} more like these (--all lists them)")
+                hidden = 0
+            console.echo(f"  {d['index']:>4}  {d['type']:>5}  {_dataset_line(d)}")
+        else:
+            hidden += 1
+    if hidden:
+        console.echo(f"        ... {hidden} more like these (--all lists them)")
     frf = info["frf"]
     if frf is None:
         console.echo("  FRFs: none (no dataset 58 of function type 4)")
@@ -69,5 +84,5 @@ def _report(console: Console, info: dict) -> None:
 def run(args: argparse.Namespace, console: Console) -> dict:
     files = [describe_file(path) for path in args.files]
     for info in files:
-        _report(console, info)
+        _report(console, info, args.all)
     return {"files": files}
