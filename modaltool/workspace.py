@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Callable, Iterator
@@ -54,6 +55,33 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     finally:
         if tmp_path.exists():
             tmp_path.unlink()
+
+
+@contextlib.contextmanager
+def staged_directory(target: str | os.PathLike) -> Iterator[Path]:
+    """Yield an empty staging folder beside ``target``; on success it replaces ``target`` whole.
+
+    A command that writes a set of files which belong together (a fit and its figures) writes
+    them here, so that an interrupted run leaves the previous set untouched and a completed one
+    leaves no stale file of an earlier run beside the new ones. On failure the staging folder is
+    removed. Hidden (``.``-prefixed) names keep the staging and retired folders out of listings.
+    """
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
+    os.chmod(stage, 0o777 & ~_UMASK)
+    try:
+        yield stage
+        if target.exists():
+            retired = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=target.parent))
+            os.replace(target, retired / target.name)
+            os.replace(stage, target)
+            shutil.rmtree(retired)
+        else:
+            os.replace(stage, target)
+    finally:
+        if stage.exists():
+            shutil.rmtree(stage)
 
 
 def atomic_write(path: str | os.PathLike, data: str | bytes | Callable[[Path], None]) -> Path:
@@ -121,6 +149,8 @@ class Workspace:
         if not base.is_dir():
             return []
         for folder in sorted(base.iterdir()):
+            if folder.name.startswith("."):  # staging or retired folders of a write in progress
+                continue
             file = folder / MODAL_MODEL_FILE
             if file.is_file():
                 d = json.loads(file.read_text(encoding="utf-8"))

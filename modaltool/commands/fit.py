@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
-from ..workspace import Workspace, atomic_write, write_json
+from ..workspace import MODAL_MODEL_FILE, Workspace, atomic_write, staged_directory, write_json
 from .common import band_arg, floats_arg, pressure_arg
 
 NAME = "fit"
@@ -96,16 +96,13 @@ def run(args: argparse.Namespace, console) -> dict:
     )
     ws = Workspace(args.workspace)
     folder = ws.condition_dir(frf.condition)
-    inputs = {Path(p).resolve() for p in args.files}
-    targets = {
-        "modes_csv": folder / "modes.csv",
-        "modes_uff": folder / "modes.uff",
-        "synthesized_uff": folder / "synthesized.uff",
-    }
-    outputs = [folder / name for name in ("modal_model.json", "stabilization.png", "synthesis.png", "fit.json")]
-    clash = [str(p) for p in [*targets.values(), *outputs] if p.resolve() in inputs]
-    if clash:
-        raise ParameterError(f"fit would overwrite its input file {clash[0]}: read the FRFs from outside the workspace results")
+    # the condition folder is replaced whole (no stale MAC or pair of an earlier fit survives a refit)
+    inside = [p for p in args.files if folder.resolve() in Path(p).resolve().parents]
+    if inside:
+        raise ParameterError(
+            f"fit would overwrite its input file {inside[0]}: it lies in the results folder {folder} that a fit "
+            "replaces; read the FRFs from outside the workspace results"
+        )
     result = fit_modes(frf, options)
     model = result.modal_model
     for item in result.rejected:
@@ -126,40 +123,45 @@ def run(args: argparse.Namespace, console) -> dict:
         )
     console.echo(f"overall fit: correlation {result.quality.overall_correlation:.5f}, relative error {result.quality.overall_relative_error:.4f}")
 
-    written = {"modal_model": ws.save_modal_model(model)}
-    written["modes_csv"] = atomic_write(targets["modes_csv"], _modes_csv(rows))
-    written["modes_uff"] = write_uff55(targets["modes_uff"], model, frf.geometry)
-    written["synthesized_uff"] = write_uff58(targets["synthesized_uff"], result.synthesized)
-    title = f"{frf.condition.key} ({options.engine})"
-    if result.diagram is not None:
-        fig = stabilization_figure(result.diagram, frf, model.natural_frequencies_hz, title=f"Stabilization diagram, {title}")
-        written["stabilization_png"] = save_figure(fig, folder / "stabilization.png", svg=args.svg)[0]
-    fig = synthesis_figure(frf, result.synthesized, title=f"Measured vs synthesized, {title}")
-    written["synthesis_png"] = save_figure(fig, folder / "synthesis.png", svg=args.svg)[0]
-    record = {
-        "command": "fit",
-        "inputs": [str(p) for p in args.files],
-        "condition": frf.condition.key,
-        "pressure_pa": frf.condition.pressure_pa,
-        "frf": frf.describe(),
-        "options": options.to_dict(),
-        "band_hz": list(result.band_hz),
-        "transposed": result.transposed,
-        "modes": rows,
-        "rejected": list(result.rejected),
-        "selection": None if result.selection is None else {
-            "method": result.selection.method,
-            "frequency_hz": np.asarray(result.selection.frequency_hz, float).tolist(),
-            "support_orders": np.asarray(result.selection.support).tolist(),
-        },
-        "overall_fit_correlation": result.quality.overall_correlation,
-        "overall_relative_error": result.quality.overall_relative_error,
-        "timings_s": result.timings_s,
-        "versions": _versions(),
-    }
-    written["fit_json"] = folder / "fit.json"
-    record["files"] = {k: str(v) for k, v in written.items()}
-    write_json(written["fit_json"], record)
+    with staged_directory(folder) as stage:
+        write_json(stage / MODAL_MODEL_FILE, model.to_dict())
+        atomic_write(stage / "modes.csv", _modes_csv(rows))
+        write_uff55(stage / "modes.uff", model, frf.geometry)
+        write_uff58(stage / "synthesized.uff", result.synthesized)
+        names = {"modal_model": MODAL_MODEL_FILE, "modes_csv": "modes.csv", "modes_uff": "modes.uff", "synthesized_uff": "synthesized.uff"}
+        title = f"{frf.condition.key} ({options.engine})"
+        if result.diagram is not None:
+            fig = stabilization_figure(result.diagram, frf, model.natural_frequencies_hz, title=f"Stabilization diagram, {title}")
+            save_figure(fig, stage / "stabilization.png", svg=args.svg)
+            names["stabilization_png"] = "stabilization.png"
+        fig = synthesis_figure(frf, result.synthesized, title=f"Measured vs synthesized, {title}")
+        save_figure(fig, stage / "synthesis.png", svg=args.svg)
+        names["synthesis_png"] = "synthesis.png"
+        names["fit_json"] = "fit.json"
+        written = {key: folder / name for key, name in names.items()}
+        record = {
+            "command": "fit",
+            "inputs": [str(p) for p in args.files],
+            "condition": frf.condition.key,
+            "pressure_pa": frf.condition.pressure_pa,
+            "frf": frf.describe(),
+            "options": options.to_dict(),
+            "band_hz": list(result.band_hz),
+            "transposed": result.transposed,
+            "modes": rows,
+            "rejected": list(result.rejected),
+            "selection": None if result.selection is None else {
+                "method": result.selection.method,
+                "frequency_hz": np.asarray(result.selection.frequency_hz, float).tolist(),
+                "support_orders": np.asarray(result.selection.support).tolist(),
+            },
+            "overall_fit_correlation": result.quality.overall_correlation,
+            "overall_relative_error": result.quality.overall_relative_error,
+            "timings_s": result.timings_s,
+            "versions": _versions(),
+        }
+        record["files"] = {k: str(v) for k, v in written.items()}
+        write_json(stage / "fit.json", record)
     for path in written.values():
         console.echo(f"wrote {path}")
     return {
