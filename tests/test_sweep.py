@@ -239,18 +239,18 @@ class TestTransientStudies:
             assert bool(fast["grows"][i]) == (not cea.stable[i])
 
     def test_critical_speed_rises_with_mu_below_mu_c(self):
-        # Model result (Teoh 2013 parameters, 50 ms runs): the low-speed limit cycle reaches higher
-        # belt speeds as mu approaches mu_c = 0.4314: about 0.005 m/s at mu 0.2, 0.017 at 0.3;
-        # at mu = 0.1 there is none down to 0.001 m/s.
-        # NOTE: issue #6 expects the critical VB to fall as mu rises (its reading of Fig. 9); this
-        # model gives the opposite below mu = 0.3: see docs/studies.md.
+        # Model result (Teoh 2013 parameters, 50 ms runs from rest): the low-speed limit cycle
+        # reaches higher belt speeds as mu approaches mu_c = 0.4314: 0.0027, 0.0082, 0.0103 and
+        # 0.031 m/s at mu 0.1, 0.2, 0.3, 0.4 (a steady cycle kept up by the friction reversals
+        # counts even when it settles below the start-up transient).
+        # NOTE: issue #6 expects the critical VB to fall as mu rises (its reading of Fig. 9); the
+        # model of squeal-model.md gives the opposite: see docs/studies.md.
         from modaltool.squeal.sweep import critical_speed
 
-        r = critical_speed(TEOH2013, "mu", [0.1, 0.2, 0.3], rtol=0.3)
-        np.testing.assert_array_equal(r.grows_nowhere, [True, False, False])
-        assert not r.grows_everywhere.any()
-        assert r.critical_m_per_s[1] < r.critical_m_per_s[2]
-        assert 0.003 < r.critical_m_per_s[1] < 0.01 and 0.01 < r.critical_m_per_s[2] < 0.03
+        r = critical_speed(TEOH2013, "mu", [0.1, 0.2, 0.3, 0.4], rtol=0.3)
+        assert not r.grows_nowhere.any() and not r.grows_everywhere.any()
+        assert np.all(np.diff(r.critical_m_per_s) > 0)
+        assert 0.001 < r.critical_m_per_s[0] < 0.004 and 0.02 < r.critical_m_per_s[3] < 0.05
 
     def test_critical_speed_rises_with_normal_load(self):
         # Fig. 12 study (mu = 0.3): the model's critical VB grows in proportion to N

@@ -329,3 +329,20 @@ class TestErrors:
             limit_cycle(TestSpectrumAndEnvelope.fake(t, np.zeros(100)))
         with pytest.raises(DimensionError, match="matching"):
             limit_cycle(SimpleNamespace(time_s=t, x_m=x, y_m=x[:50]))
+
+
+def test_steady_cycle_below_the_start_up_transient_is_a_limit_cycle():
+    """mu = 0.1, VB = 1 mm/s: the preload step decays to a steady 0.8 um oscillation that the
+    friction reversals keep up (velocity ~10 mm/s >> VB) - a limit cycle, not a decay; at
+    VB = 0.4 m/s the same run never reverses and decays at the linear rate."""
+    from modaltool.squeal.model import TEOH2013
+    from modaltool.squeal.spectrum import envelope
+
+    low = simulate(TEOH2013.with_values(belt_speed=0.001), 0.1, method="fast")
+    c = limit_cycle(low)
+    _, env = envelope(low)
+    assert c.verdict == "limit cycle" and c.grows and c.bounded
+    assert c.amplitude_m < env[0]  # settled below the start-up transient
+    assert 5e-7 < c.amplitude_m < 1.2e-6
+    high = limit_cycle(simulate(TEOH2013.with_values(belt_speed=0.4), 0.1, method="fast"))
+    assert high.verdict == "decays" and not high.grows

@@ -126,6 +126,16 @@ def friction_stiffness(k3, k4, theta1, theta2) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(kfx), np.asarray(kfy)
 
 
+def belt_thresholds(belt_speed, theta1, theta2) -> np.ndarray:
+    """Belt-velocity components ``|VB cos t1|, |VB cos t2|, |VB sin t1|, |VB sin t2|`` (m/s), shape (..., 4).
+
+    The friction term of a shoe reverses (its sgn turns negative) when the drum velocity in x
+    (first two) or y (last two) exceeds its component. Angles in radians; arguments broadcast.
+    """
+    vb = np.asarray(belt_speed, dtype=float)
+    return np.abs(np.stack(np.broadcast_arrays(vb * np.cos(theta1), vb * np.cos(theta2), vb * np.sin(theta1), vb * np.sin(theta2)), axis=-1))
+
+
 def system_matrices(m, c1, c2, k1, k2, k3, k4, theta1, theta2, mu=0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Mass, damping and linearised stiffness matrices ``M, C, K(mu)`` of the steady-sliding model.
 

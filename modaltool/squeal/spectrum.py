@@ -17,7 +17,12 @@ from typing import Any
 import numpy as np
 
 from ..errors import DimensionError, ParameterError
+from .model import belt_thresholds
 
+#: A run whose friction still reverses in its last quarter and whose envelope changes there by
+#: less than this rate (1/s: under 22 % over the last 12.5 ms of a 50 ms run) is a limit cycle
+#: kept up by the reversals, even when it settled below the start-up transient (low belt speed).
+SETTLED_RATE_PER_S = 20.0
 #: Number of envelope windows a run is cut into.
 N_WINDOWS = 20
 #: A run is bounded (saturated) when the envelope rate over its last quarter is below this
@@ -38,7 +43,9 @@ class LimitCycle:
     amplitude_m : float or ndarray, m
         Mean envelope of the last two windows (the last cycles), displacement about equilibrium.
     grows : bool or ndarray of bool
-        The last cycles are larger than the first window (after the preload step).
+        The run does not die out: its last cycles are larger than the first window (after the
+        preload step), or the friction reversals keep it going at a steady amplitude below the
+        start-up transient (see :data:`SETTLED_RATE_PER_S`; the low-belt-speed limit cycle).
     bounded : bool or ndarray of bool
         The amplitude stops growing: the envelope rate over the last quarter of the run is below
         ``SATURATION_FRACTION`` of the growth rate (always true for a decaying run; false for a
@@ -100,12 +107,29 @@ def limit_cycle(result: Any) -> LimitCycle:
     late = _slope(tc, log_env, np.broadcast_to(last_quarter, env.shape))
     amplitude = env[..., -2:].mean(axis=-1)
     stopped = np.isfinite(np.asarray(getattr(result, "stopped_s", np.inf)))
-    grows = (amplitude > env[..., 0]) | stopped
-    bounded = ~stopped & (~grows | (late < SATURATION_FRACTION * np.abs(growth)))
+    sustained = ~stopped & _friction_reverses_late(result) & (late > -SETTLED_RATE_PER_S)
+    grows = (amplitude > env[..., 0]) | stopped | sustained
+    bounded = ~stopped & (~grows | sustained | (late < SATURATION_FRACTION * np.abs(growth)))
     verdict = np.where(~grows, "decays", np.where(bounded, "limit cycle", "grows unbounded"))
     if verdict.ndim == 0:
         return LimitCycle(float(growth), float(amplitude), bool(grows), bool(bounded), str(verdict))
     return LimitCycle(growth, amplitude, grows, bounded, verdict.astype(object))
+
+
+def _friction_reverses_late(result: Any) -> np.ndarray:
+    """Whether a drum velocity exceeds a belt component in the last quarter of each run (bool, batch shape).
+
+    Without velocities or parameters (a plain displacement series) nothing is known to reverse.
+    """
+    vx, vy, p = (getattr(result, name, None) for name in ("vx_m_per_s", "vy_m_per_s", "params"))
+    shape = np.shape(result.x_m)[:-1]
+    if vx is None or vy is None or p is None:
+        return np.zeros(shape, dtype=bool)
+    get = p.__getitem__ if isinstance(p, dict) else lambda name: getattr(p, name)
+    th = belt_thresholds(get("belt_speed"), np.deg2rad(get("theta1_deg")), np.deg2rad(get("theta2_deg")))
+    late = slice(vx.shape[-1] * 3 // 4, None)
+    vx_max, vy_max = np.max(vx[..., late], axis=-1), np.max(vy[..., late], axis=-1)
+    return np.broadcast_to((vx_max > np.minimum(th[..., 0], th[..., 1])) | (vy_max > np.minimum(th[..., 2], th[..., 3])), shape)
 
 
 def dominant_frequency(result: Any, start_s: float = 0.0, zero_pad: int = 4) -> tuple[Any, Any]:

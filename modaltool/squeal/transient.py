@@ -28,7 +28,7 @@ import numpy as np
 import scipy.integrate
 
 from ..errors import DimensionError, ParameterError
-from .model import PARAMETER_RANGES, TEOH2013, SquealParameters, friction_stiffness, state_matrix, system_matrices
+from .model import PARAMETER_RANGES, TEOH2013, SquealParameters, belt_thresholds, friction_stiffness, state_matrix, system_matrices
 from .spectrum import LimitCycle, dominant_frequency, limit_cycle
 
 __all__ = [
@@ -181,7 +181,7 @@ def piecewise_system(params: Mapping[str, Any] | SquealParameters, mu: Any) -> P
     fn = np.stack([load * (s1 + s2), load * (c1 + c2)], axis=-1)
     forcing = np.zeros(shape + (4,))
     forcing[..., 2:] = fn / m[..., None]
-    thresholds = np.abs(np.stack([vb * c1, vb * c2, vb * s1, vb * s2], axis=-1))
+    thresholds = np.broadcast_to(belt_thresholds(vb, t1, t2), shape + (4,))
     equilibrium = np.zeros(shape + (4,))
     equilibrium[..., :2] = np.linalg.solve(K[..., 0, :, :], fn[..., None])[..., 0]
     return PiecewiseSystem(A, forcing, thresholds, equilibrium)
