@@ -31,9 +31,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_model_arguments(parser)
 
 
-def _row(change) -> tuple[str, str, str, str]:
+def _row(change, present_damping: tuple[float, float]) -> tuple[str, str, str, str]:
     if change.variable == "zeta":
-        now, need = f"{change.present:.2%}", "-" if change.required is None else f"{change.required:.2%}"
+        now = f"{present_damping[0]:.2%} / {present_damping[1]:.2%}"
+        need = "-" if change.required is None else f"{change.required:.2%} on both"
     elif change.variable == "contact_scale":
         now, need = "x 1", "-" if change.required is None else f"x {change.required:.3f}"
     else:
@@ -56,7 +57,7 @@ def run(args, console) -> dict:
     console.echo(f"at mu = {g.mu_worst:g} the present design is {state}; damping ratios {z1:.2%} (x), {z2:.2%} (y); "
                  f"mode gap at mu = 0: {g.present_gap_hz:.0f} Hz")
     console.echo("what to change (each on its own):")
-    rows = [_row(c) for c in g.changes]
+    rows = [_row(c, g.present_damping_ratio) for c in g.changes]
     widths = [max(len(r[i]) for r in rows + [("lever", "now", "needed for stability", "gap at mu=0")]) for i in range(4)]
     for r in [("lever", "now", "needed for stability", "gap at mu=0"), *rows]:
         console.echo("  " + "  ".join(v.ljust(w) for v, w in zip(r, widths)))
