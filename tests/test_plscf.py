@@ -280,3 +280,9 @@ class TestErrors:
         zero = FRFSet(self.frf.frequency_hz, np.zeros(self.frf.frf.shape), self.frf.response_dofs, self.frf.reference_dofs)
         with pytest.raises(IdentificationError, match="the FRFs are zero everywhere in the band 0-5200 Hz"):
             plscf(zero, 4)
+
+
+def test_progress_is_reported_after_every_order():
+    calls = []
+    plscf(drum_set(step_hz=4.0), 12, orders=[4, 8, 12], progress=lambda done, total: calls.append((done, total)))
+    assert calls == [(1, 3), (2, 3), (3, 3)]

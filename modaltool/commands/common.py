@@ -107,3 +107,14 @@ class Console:
         from tqdm import tqdm
 
         return tqdm(iterable, total=total, desc=desc, disable=not progress_enabled(self.quiet), file=sys.stderr, leave=False)
+
+    def progress_callback(self, desc: str):
+        """A ``(callback(done, total), bar)`` pair for library functions that report progress; close the bar after."""
+        bar = self.progress(None, total=1, desc=desc)
+
+        def callback(done: int, total: int) -> None:
+            bar.total = total
+            bar.n = done
+            bar.refresh()
+
+        return callback, bar

@@ -103,7 +103,11 @@ def run(args: argparse.Namespace, console) -> dict:
             f"fit would overwrite its input file {inside[0]}: it lies in the results folder {folder} that a fit "
             "replaces; read the FRFs from outside the workspace results"
         )
-    result = fit_modes(frf, options)
+    progress, bar = console.progress_callback("pLSCF orders")
+    try:
+        result = fit_modes(frf, options, progress=progress)
+    finally:
+        bar.close()
     model = result.modal_model
     for item in result.rejected:
         why = "a repeat of the same pole" if item["reason"] == "duplicate" else f"MPC {item['mpc']:.3f} below --min-mpc {options.min_mpc}"

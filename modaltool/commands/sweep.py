@@ -100,13 +100,7 @@ def run_options(args, console, desc: str) -> tuple[dict, object]:
     """Keyword arguments of ``run_chunked`` from the execution options, and the progress bar to close."""
     if args.chunk_size < 1:
         raise ParameterError(f"--chunk-size {args.chunk_size}: need at least 1")
-    bar = console.progress(None, total=1, desc=desc)
-
-    def progress(done: int, total: int) -> None:
-        bar.total = total
-        bar.n = done
-        bar.refresh()
-
+    progress, bar = console.progress_callback(desc)
     store = None if args.no_resume else Workspace(args.workspace).path(STUDIES, "chunks")
     return {"chunk_size": args.chunk_size, "store": store, "progress": progress, "workers": args.workers, "scheduler": args.scheduler}, bar
 

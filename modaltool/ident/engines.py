@@ -39,6 +39,7 @@ import contextlib
 import io
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -214,9 +215,9 @@ def _select(diagram: StabilizationDiagram, options: FitOptions) -> SelectedPoles
     return select_automatic(diagram)
 
 
-def _plscf_poles(data: FRFSet, band: tuple[float, float], options: FitOptions, timings: dict):
+def _plscf_poles(data: FRFSet, band: tuple[float, float], options: FitOptions, timings: dict, progress=None):
     t0 = time.perf_counter()
-    poles_by_order = plscf(data, options.max_order, band_hz=band)
+    poles_by_order = plscf(data, options.max_order, band_hz=band, progress=progress)
     t1 = time.perf_counter()
     diagram = stabilization_diagram(poles_by_order, options.criteria)
     hint = f"no stable physical mode found in {band[0]:g}-{band[1]:g} Hz up to order {options.max_order}"
@@ -358,7 +359,7 @@ def _sdypy_result(data, band, poles, residues, lower_res, upper_res, residuals: 
     )
 
 
-def fit_modes(frf: FRFSet, options: FitOptions | None = None) -> FitResult:
+def fit_modes(frf: FRFSet, options: FitOptions | None = None, progress: Callable[[int, int], None] | None = None) -> FitResult:
     """Identify the modes of an FRF set: poles, selection, LSFD shapes and quality indicators.
 
     Parameters
@@ -366,6 +367,8 @@ def fit_modes(frf: FRFSet, options: FitOptions | None = None) -> FitResult:
     frf : FRFSet
         Any orientation (see the module docstring); not modified.
     options : FitOptions, optional
+    progress : callable, optional
+        ``progress(done, total)`` after each pLSCF model order (for a progress bar).
 
     Returns
     -------
@@ -386,7 +389,7 @@ def fit_modes(frf: FRFSet, options: FitOptions | None = None) -> FitResult:
     band = _band(data, options.band_hz)
     diagram = selection = None
     if options.engine == "plscf" or options.freqs_hz is None:
-        diagram, selection = _plscf_poles(data, band, options, timings)
+        diagram, selection = _plscf_poles(data, band, options, timings, progress)
     rejected: tuple[dict, ...] = ()
     if options.engine == "plscf":
         candidates, rejected = _without_duplicates(selection)

@@ -39,7 +39,7 @@ Implementation notes (why it is fast)
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 import scipy.linalg
@@ -321,6 +321,7 @@ def plscf(
     band_hz: tuple[float, float] | None = None,
     weighting: "str | np.ndarray" = "unity",
     orders: Sequence[int] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> PolesByOrder:
     """Poles and participation factors of every model order by polyreference LSCF (PolyMAX).
 
@@ -344,6 +345,8 @@ def plscf(
         Orders to return (each in ``1..max_order``); default every order ``1..max_order``.
         The cost is dominated by the highest order, so asking for fewer orders saves only the
         eigenvalue solutions.
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each order's poles (for a progress bar).
 
     Returns
     -------
@@ -388,6 +391,8 @@ def plscf(
                 p, l = _poles_of(m, order, n_ref, dt)
                 poles.append(p)
                 participation.append(l)
+                if progress is not None:
+                    progress(len(poles), len(order_list))
     return PolesByOrder(
         orders=order_list,
         poles=tuple(poles),
