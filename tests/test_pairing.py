@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from modaltool.campaign import TABLE1_MAC_PERCENT as TABLE1_PERCENT
 from modaltool.errors import DimensionError, IdentificationError, ParameterError
 from modaltool.frf import DOF, Condition, Geometry
 from modaltool.mac import mac
@@ -21,18 +22,8 @@ from modaltool.pairing import (
     shared_dofs,
 )
 
-#: Teoh, Ripin, Abdul Hamid (2013) Table 1: AutoMAC of the in-contact modes, percent.
+#: Teoh, Ripin, Abdul Hamid (2013) Table 1: the in-contact modes (their AutoMAC, percent, is campaign's).
 TABLE1_HZ = [1315, 1904, 2414, 2909, 3802, 5016]
-TABLE1_PERCENT = np.array(
-    [
-        [100, 1.427, 1.805, 2.922, 12.680, 0.083],
-        [1.427, 100, 69.501, 5.212, 1.287, 2.034],
-        [1.805, 69.501, 100, 22.677, 0.267, 1.788],
-        [2.922, 5.212, 22.677, 100, 5.587, 1.187],
-        [12.680, 1.287, 0.267, 5.587, 100, 0.456],
-        [0.083, 2.034, 1.788, 1.187, 0.456, 100],
-    ]
-)
 CONTACT_HZ = [201] + TABLE1_HZ
 CONTACT_DAMPING = [0.0748, 0.0327, 0.0608, 0.0474, 0.0148, 0.0114, 0.0136]
 #: MAC given to the 201 Hz mode with 1315 Hz: higher than Table 1's best, so only the floor keeps it out.
