@@ -7,7 +7,11 @@ the parser.
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
+
+#: Width of the rendered help text, characters.
+HELP_WIDTH = 98
 
 
 def render_cli_reference() -> str:
@@ -35,18 +39,10 @@ def render_cli_reference() -> str:
 
 
 def _help(parser: argparse.ArgumentParser) -> str:
-    # A fixed width keeps the text independent of the terminal it is generated in.
-    import os
-
-    old = os.environ.get("COLUMNS")
-    os.environ["COLUMNS"] = "100"
-    try:
-        return parser.format_help().rstrip()
-    finally:
-        if old is None:
-            del os.environ["COLUMNS"]
-        else:
-            os.environ["COLUMNS"] = old
+    # A fixed width keeps the text independent of the terminal it is generated in (argparse
+    # would otherwise size it from COLUMNS / the terminal). The parser is render's own copy.
+    parser.formatter_class = functools.partial(parser.formatter_class, width=HELP_WIDTH)
+    return parser.format_help().rstrip()
 
 
 if __name__ == "__main__":
