@@ -103,8 +103,10 @@ def cluster_stable_poles(diagram: StabilizationDiagram) -> tuple[np.ndarray, ...
     criteria = diagram.criteria
     stable = diagram.stable
     members: list[list[int]] = []
-    freq: list[list[float]] = []
-    damp: list[list[float]] = []
+    # Median frequency and damping of each cluster, updated only when the cluster grows
+    # (recomputing every cluster's median at every order dominated the clustering time).
+    freq_median: list[float] = []
+    damp_median: list[float] = []
     for order in diagram.orders:
         rows = np.flatnonzero((diagram.order == order) & stable)
         if rows.size == 0:
@@ -114,7 +116,7 @@ def cluster_stable_poles(diagram: StabilizationDiagram) -> tuple[np.ndarray, ...
             last = np.array([m[-1] for m in members])
             df, dz, vmac, distance = pole_distance(
                 diagram.frequency_hz[rows], diagram.damping_ratio[rows], diagram.participation[:, rows],
-                np.array([np.median(f) for f in freq]), np.array([np.median(z) for z in damp]),
+                np.array(freq_median), np.array(damp_median),
                 diagram.participation[:, last], criteria,
             )
             eligible = (df <= criteria.frequency_tol) & (dz <= criteria.damping_tol) & (vmac >= criteria.vector_mac_tol)
@@ -122,13 +124,13 @@ def cluster_stable_poles(diagram: StabilizationDiagram) -> tuple[np.ndarray, ...
             for i, c in zip(*linear_sum_assignment(cost)):
                 if eligible[i, c]:
                     members[c].append(int(rows[i]))
-                    freq[c].append(float(diagram.frequency_hz[rows[i]]))
-                    damp[c].append(float(diagram.damping_ratio[rows[i]]))
+                    freq_median[c] = float(np.median(diagram.frequency_hz[members[c]]))
+                    damp_median[c] = float(np.median(diagram.damping_ratio[members[c]]))
                     assigned[i] = True
         for row in rows[~assigned]:
             members.append([int(row)])
-            freq.append([float(diagram.frequency_hz[row])])
-            damp.append([float(diagram.damping_ratio[row])])
+            freq_median.append(float(diagram.frequency_hz[row]))
+            damp_median.append(float(diagram.damping_ratio[row]))
     return _merge_split_clusters(diagram, [np.array(m, dtype=int) for m in members])
 
 
