@@ -8,7 +8,7 @@ an FRFSet, so every format gets the same checks and the same error messages.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Iterable, Sequence
 
@@ -176,16 +176,7 @@ def assemble(
         merged = merge(sets)
     except DimensionError as exc:
         raise FileFormatError(path, str(exc)) from None
-    return FRFSet(
-        frequency_hz=merged.frequency_hz,
-        frf=merged.frf,
-        response_dofs=merged.response_dofs,
-        reference_dofs=merged.reference_dofs,
-        frf_type=merged.frf_type,
-        condition=condition,
-        geometry=geometry,
-        source=(str(path),),
-    )
+    return replace(merged, condition=condition, geometry=geometry, source=(str(path),))
 
 
 def read_file_bytes(path: str | Path, limit: int | None = None) -> bytes:
