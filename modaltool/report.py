@@ -150,24 +150,20 @@ def build_report(workspace: Workspace, title: str = "modaltool report") -> str:
         raise WorkspaceError(f"workspace {root} does not exist; run 'modaltool demo' or 'modaltool fit' first")
     sections = []
     conditions = workspace.conditions()
+    models = {c.key: json.loads((workspace.condition_dir(c) / MODAL_MODEL_FILE).read_text(encoding="utf-8")) for c in conditions}
     if conditions:
-        rows = []
-        for c in conditions:
-            model = json.loads((workspace.condition_dir(c) / MODAL_MODEL_FILE).read_text(encoding="utf-8"))
-            rows.append(
-                f"<tr><td class='k'>{_esc(c.key)}</td><td>{c.pressure_pa:.0f}</td><td>{_esc(c.label)}</td>"
-                f"<td>{len(model['natural_frequencies_hz'])}</td><td>{len(model['dofs'])}</td></tr>"
-                if c.pressure_pa is not None
-                else f"<tr><td class='k'>{_esc(c.key)}</td><td></td><td>{_esc(c.label)}</td>"
-                f"<td>{len(model['natural_frequencies_hz'])}</td><td>{len(model['dofs'])}</td></tr>"
-            )
+        rows = "".join(
+            f"<tr><td class='k'>{_esc(c.key)}</td><td>{'' if c.pressure_pa is None else f'{c.pressure_pa:.0f}'}</td>"
+            f"<td>{_esc(c.label)}</td><td>{len(models[c.key]['natural_frequencies_hz'])}</td><td>{len(models[c.key]['dofs'])}</td></tr>"
+            for c in conditions
+        )
         sections.append(
             "<h2>Test conditions</h2><table><tr><th>condition</th><th>line pressure (Pa)</th><th>label</th>"
-            f"<th>modes</th><th>DOFs</th></tr>{''.join(rows)}</table>"
+            f"<th>modes</th><th>DOFs</th></tr>{rows}</table>"
         )
     for c in conditions:
         folder = workspace.condition_dir(c)
-        model = json.loads((folder / MODAL_MODEL_FILE).read_text(encoding="utf-8"))
+        model = models[c.key]
         parts = [f"<h2>Condition {_esc(c.key)}</h2>", "<h3>Modes</h3>", _modes_table(model)]
         if (folder / "mac.csv").is_file():
             parts += ["<h3>AutoMAC (%)</h3>", _mac_table(folder / "mac.csv")]
