@@ -69,9 +69,10 @@ def plot_ring_shapes(model: ModalModel, layout: RingLayout | None = None, modes:
     if layout is None:
         raise DimensionError(f"the {len(model.dofs)} DOFs of the model do not form a ring (one DOF per node, at least 3)")
     chosen = _mode_indices(model, modes)
-    radial = real_normal_shapes(model.mode_shapes[layout.rows][:, chosen]).real
+    shapes = model.mode_shapes[np.ix_(layout.rows, chosen)]
+    radial = real_normal_shapes(shapes).real
     radial = radial / np.max(np.abs(radial), axis=0)
-    orders, _ = circumferential_orders(model.mode_shapes[layout.rows][:, chosen], layout.angles_rad)
+    orders, _ = circumferential_orders(shapes, layout.angles_rad)
     theta = np.linspace(0.0, 2 * np.pi, RING_POINTS)
     fig, axes = _grid(len(chosen), 2.8)
     for k, (ax, mode) in enumerate(zip(axes, chosen)):
