@@ -157,8 +157,7 @@ class Workspace:
                 found.append(Condition(d.get("pressure_pa"), d.get("label", "")))
         return sorted(found, key=lambda c: (c.pressure_pa is None, c.pressure_pa or 0.0))
 
-    def _describe_conditions(self) -> str:
-        have = self.conditions()
+    def _describe_conditions(self, have: list[Condition]) -> str:
         if not have:
             return f"workspace {self.root} has no fitted condition yet; run 'modaltool fit FILE --workspace {self.root}' first"
         return f"workspace {self.root} has: {', '.join(c.key for c in have)}"
@@ -173,12 +172,12 @@ class Workspace:
             if len(have) == 1:
                 return have[0]
             if not have:
-                raise WorkspaceError(self._describe_conditions())
-            raise WorkspaceError(f"several conditions, say which with --pressure; {self._describe_conditions()}")
+                raise WorkspaceError(self._describe_conditions(have))
+            raise WorkspaceError(f"several conditions, say which with --pressure; {self._describe_conditions(have)}")
         for c in have:
             if same_pressure(c.pressure_pa, pressure_pa):
                 return c
-        raise WorkspaceError(f"no fitted condition at {format_pressure(pressure_pa)}; {self._describe_conditions()}")
+        raise WorkspaceError(f"no fitted condition at {format_pressure(pressure_pa)}; {self._describe_conditions(have)}")
 
     # --- modal models ----------------------------------------------------------------------
     def save_modal_model(self, model: ModalModel) -> Path:
