@@ -53,12 +53,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _base_model(args):
-    from ..squeal.params import get_preset, load_parameters
+    from .sweep import preset_or_file
 
-    if args.params is not None:
-        return load_parameters(args.params), f"parameter file {args.params}", Path(args.params).stem
-    name = args.preset or "teoh2013"
-    return get_preset(name), f"preset {name}", name.lower()
+    params, preset = preset_or_file(args)
+    if preset is None:
+        return params, f"parameter file {args.params}", Path(args.params).stem
+    return params, f"preset {preset}", preset.lower()
 
 
 def _nearest_pair(model, wanted_hz: list[float], console) -> tuple[list[float], list[float]]:

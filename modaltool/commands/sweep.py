@@ -80,9 +80,19 @@ def fitted_parameters_file(workspace: Workspace, pressure_pa: float | None) -> P
     return found[0]
 
 
+def preset_or_file(args):
+    """``--params FILE`` or else ``--preset NAME`` (default teoh2013): the parameters, and the preset name (None for a file)."""
+    from ..squeal.params import get_preset, load_parameters
+
+    if args.params is not None:
+        return load_parameters(args.params), None
+    name = args.preset or "teoh2013"
+    return get_preset(name), name
+
+
 def load_model(args, console):
     """The model parameters the options name, and a one-line description of where they came from."""
-    from ..squeal.params import get_preset, load_parameters
+    from ..squeal.params import load_parameters
 
     if args.pressure is not None and not args.from_workspace:
         raise ParameterError("--pressure only goes with --from-workspace")
@@ -90,10 +100,8 @@ def load_model(args, console):
         console.pressure(args.pressure)
         path = fitted_parameters_file(Workspace(args.workspace), args.pressure)
         return load_parameters(path), str(path)
-    if args.params is not None:
-        return load_parameters(args.params), str(args.params)
-    name = args.preset or "teoh2013"
-    return get_preset(name), f"preset {name}"
+    params, preset = preset_or_file(args)
+    return params, str(args.params) if preset is None else f"preset {preset}"
 
 
 def run_options(args, console, desc: str) -> tuple[dict, object]:
