@@ -183,11 +183,11 @@ def _frf_unit(path: Path, ds: UFFDataset, length: float, force: float) -> FRFUni
     f = ds.fields
     ordinate, denominator = _label(f.get("ordinate_axis_units_lab")), _label(f.get("orddenom_axis_units_lab"))
     from_label: FRFUnit | None = None
-    if response_unit(ordinate) is not None:
+    response = response_unit(ordinate)
+    if response is not None:
         newton = force_unit(denominator) if denominator else 1.0
         if newton is not None:
-            kind, factor = response_unit(ordinate)
-            from_label = FRFUnit(kind, factor / newton)
+            from_label = FRFUnit(response[0], response[1] / newton)
     elif "/" in ordinate and not denominator:
         try:
             from_label = parse_frf_unit(ordinate)
@@ -212,8 +212,8 @@ def _frf_unit(path: Path, ds: UFFDataset, length: float, force: float) -> FRFUni
         raise FileFormatError(
             path, f"denominator specific data type {den_spec} is not force (13): not an FRF of a force", ds.location
         )
-    if from_label is not None:
-        return FRFUnit(kind, from_label.factor_to_si)
+    if from_label is not None:  # its type is ``kind``: a contradicting spec was refused above
+        return from_label
     length_exp = int(f.get("ordinate_len_unit_exp", 0)) - int(f.get("orddenom_len_unit_exp", 0))
     force_exp = int(f.get("ordinate_force_unit_exp", 0)) - int(f.get("orddenom_force_unit_exp", 0))
     return FRFUnit(kind, length ** (-length_exp) * force ** (-force_exp))
