@@ -649,7 +649,7 @@ def pair_conditions(
         ModePair((int(i), int(j)), (float(a.natural_frequencies_hz[i]), float(b.natural_frequencies_hz[j])), float(cross[i, j]))
         for i, j in zip(ia, ib)
     )
-    msf = np.array([modal_scale_factor(shapes_a[:, i], shapes_b[:, j])[0, 0] for i, j in zip(ia, ib)], dtype=complex)
+    msf = modal_scale_factor(shapes_a, shapes_b)[ia, ib]
     # COMAC sums over modes, so each partner is first scaled onto its mode (MSF): otherwise a
     # partner that came out with the opposite sign or phase cancels the others' agreement
     coordinate_mac = comac(shapes_a[:, ia], shapes_b[:, ib] * msf[None, :]) if ia.size else np.zeros(rows_a.size)
