@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import FileFormatError, ParameterError, WorkspaceError
 from ..frf import Geometry
 from ..modes import ModalModel
-from ..pairing import CrossPairing, pair_conditions, parse_dof_selection, ring_layout, select_coupling_pair
+from ..pairing import CrossPairing, pair_conditions, parse_dof_selection, select_coupling_pair
 from ..units import same_pressure
 from ..workspace import Workspace, atomic_write
 from .common import floats_arg, pressure_arg
@@ -196,7 +196,8 @@ def run(args: argparse.Namespace, console) -> dict:
         "dofs": [str(d) for d in pair.dofs],
         "mac_percent": (100 * pair.auto_mac).tolist(),
         "diametral_orders": None if pair.orders is None else pair.orders.tolist(),
-        "mode_shapes_view": "ring" if ring_layout(model.dofs, geometry) is not None else "wireframe",
+        # the pair has orders exactly when the DOFs form a ring, which is when the shapes are drawn as rings
+        "mode_shapes_view": "ring" if pair.orders is not None else "wireframe",
         "pair": record,
         "warnings": list(pair.warnings),
         "files": files,
