@@ -295,8 +295,11 @@ def _sdypy_column_picks(model, targets: np.ndarray) -> tuple[np.ndarray, list[st
     return np.where(poles.imag < 0, poles.conj(), poles), reasons
 
 
-def _sdypy_fit(data: FRFSet, band: tuple[float, float], targets: np.ndarray, options: FitOptions) -> LSFDResult:
-    """Poles by sdypy-EMA's LSCF per reference column, residues by its LSFD on all FRFs."""
+def _sdypy_fit(data: FRFSet, measured: FRFSet, band: tuple[float, float], targets: np.ndarray, options: FitOptions) -> LSFDResult:
+    """Poles by sdypy-EMA's LSCF per reference column, residues by its LSFD on all FRFs.
+
+    ``measured`` is ``data`` over ``band`` (the lines the result is synthesized and scored on).
+    """
     from sdypy import EMA
     from sdypy.EMA.EMA import LSFD
 
@@ -340,11 +343,10 @@ def _sdypy_fit(data: FRFSet, band: tuple[float, float], targets: np.ndarray, opt
     residues = np.asarray(a).reshape(n_out, n_ref, poles.size)
     lower_res = np.asarray(lr).reshape(n_out, n_ref)
     upper_res = np.asarray(ur).reshape(n_out, n_ref)
-    return _sdypy_result(data, band, poles, residues, lower_res, upper_res, options.residuals)
+    return _sdypy_result(measured, poles, residues, lower_res, upper_res, options.residuals)
 
 
-def _sdypy_result(data, band, poles, residues, lower_res, upper_res, residuals: bool) -> LSFDResult:
-    sub = data.band(*band)
+def _sdypy_result(sub: FRFSet, poles, residues, lower_res, upper_res, residuals: bool) -> LSFDResult:
     low, up = (lower_res, upper_res) if residuals else (None, None)
     synthesized = evaluate(sub.frequency_hz, poles, residues, low, up, sub.frf_type)
     return LSFDResult(
@@ -387,6 +389,7 @@ def fit_modes(frf: FRFSet, options: FitOptions | None = None, progress: Callable
     timings: dict[str, float] = {}
     data, transposed = polyreference_orientation(frf, options.orientation)
     band = _band(data, options.band_hz)
+    measured = data.band(*band)  # sliced once: LSFD, the sdypy synthesis and the mode correlation use it
     diagram = selection = None
     if options.engine == "plscf" or options.freqs_hz is None:
         diagram, selection = _plscf_poles(data, band, options, timings, progress)
@@ -400,9 +403,9 @@ def fit_modes(frf: FRFSet, options: FitOptions | None = None, progress: Callable
         t0 = time.perf_counter()
         if options.engine == "plscf":
             with _one_blas_thread():  # thin (2 n_lines x 2 n_modes) QR: one thread is faster
-                out = lsfd(data, kept, band_hz=band, residuals=options.residuals)
+                out = lsfd(measured, kept, residuals=options.residuals)
         else:
-            out = _sdypy_fit(data, band, kept, options)
+            out = _sdypy_fit(data, measured, band, kept, options)
         timings["lsfd" if options.engine == "plscf" else "sdypy"] = time.perf_counter() - t0
         return out
 
@@ -457,7 +460,7 @@ def fit_modes(frf: FRFSet, options: FitOptions | None = None, progress: Callable
     if transposed:
         synthesized = synthesized.transposed()
     mode_correlation = mode_band_correlation(
-        fit.frequency_hz, data.band(*band).frf, fit.synthesized, model.natural_frequencies_hz, model.damping_ratios
+        fit.frequency_hz, measured.frf, fit.synthesized, model.natural_frequencies_hz, model.damping_ratios
     )
     timings["total"] = time.perf_counter() - start
     return FitResult(
