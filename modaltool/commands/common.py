@@ -97,8 +97,8 @@ class Console:
     def error(self, text: str) -> None:
         print(f"modaltool: error: {text}", file=sys.stderr)
 
-    def pressure(self, pressure_pa: float | None, given: str | None = None) -> None:
-        """Echo how a pressure option was understood (``87psi -> 0.599848MPa``)."""
+    def pressure(self, pressure_pa: float | None) -> None:
+        """Echo the condition's pressure as understood (``condition: 0.599848MPa (599848 Pa)``); nothing when None."""
         if pressure_pa is not None:
             self.echo(f"condition: {format_pressure(pressure_pa)} ({pressure_pa:.0f} Pa)")
 
