@@ -14,7 +14,7 @@ from typing import Sequence
 from ..errors import FileFormatError, ParameterError
 from ..frf import Condition, FRFSet, merge
 from .csv import csv_records, read_csv_frf, write_csv_frf
-from .records import FileCondition, assemble, read_file_bytes
+from .records import assemble, condition_for, read_file_bytes
 from .uff import (
     FUNCTION_TYPES,
     describe_dataset,
@@ -119,7 +119,7 @@ def describe_file(path: str | os.PathLike) -> dict:
     path = Path(path)
     if sniff_format(path) == "csv":
         records, stated = csv_records(path)
-        condition = _as_condition(stated)
+        condition = condition_for(path, stated, None, None)
         return _summary(path, "csv", [], f"{len(records)} FRFs", assemble(path, records, condition), condition, [])
     datasets = read_datasets(path)
     unknown = [ds for ds in datasets if ds.type == 58 and int(ds.fields["func_type"]) not in FUNCTION_TYPES]
@@ -130,17 +130,13 @@ def describe_file(path: str | os.PathLike) -> dict:
     frfset = None
     if any(ds.type == 58 and int(ds.fields["func_type"]) == 4 for ds in usable):
         frfset = frfset_from_datasets(path, usable)
-    condition = _as_condition(stated_condition(path, datasets))
+    condition = condition_for(path, stated_condition(path, datasets), None, None)
     out = _summary(path, "uff", [describe_dataset(ds) for ds in datasets], holds_summary(datasets), frfset, condition, warnings)
     geometry = geometry_from_datasets(path, datasets)
     out["geometry_nodes"] = 0 if geometry is None else int(geometry.nodes.size)
     if any(ds.type == 55 for ds in datasets):
         out["modes"] = modal_model_from_datasets(path, datasets).table()
     return out
-
-
-def _as_condition(stated: FileCondition) -> Condition:
-    return Condition(stated.pressure_pa, stated.label)
 
 
 def _summary(

@@ -17,7 +17,7 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import DimensionError, FileFormatError
-from ..frf import DOF, Condition, FRFSet, FRFType, Geometry
+from ..frf import DOF, FRFSet, FRFType, Geometry
 from ..modes import ModalModel, modal_from_poles
 from ..units import format_pressure
 from ..workspace import atomic_path
@@ -436,13 +436,12 @@ def modal_model_from_datasets(path: str | os.PathLike, datasets: Sequence[UFFDat
         )
     dofs = sorted({d for col in columns for d, v in col.items() if v != 0})
     shapes = np.array([[col.get(d, 0.0) for col in columns] for d in dofs], dtype=complex).reshape(len(dofs), len(modes))
-    stated = stated_condition(path, datasets)
     return ModalModel(
         natural_frequencies_hz=np.array(freqs),
         damping_ratios=np.array(damping),
         mode_shapes=shapes,
         dofs=tuple(dofs),
-        condition=Condition(stated.pressure_pa, stated.label),
+        condition=condition_for(path, stated_condition(path, datasets), None, None),
     )
 
 
