@@ -28,10 +28,11 @@ from typing import Mapping
 import numpy as np
 from scipy.optimize import brentq
 
-from ..errors import DimensionError, ParameterError
+from ..errors import ParameterError
 from . import cea
 from .cea import StabilityClass
 from .model import PARAMETER_RANGES, SquealParameters, contact_stiffness
+from .transient import checked_arrays
 
 #: Study variables that are not SquealParameters fields, with their range and unit.
 EXTRA_VARIABLES: dict[str, tuple[float, float, str]] = {
@@ -55,22 +56,7 @@ def check_overrides(overrides: Mapping[str, object]) -> dict[str, np.ndarray]:
         raise ParameterError(f"unknown study variable(s) {unknown}; known: {sorted(STUDY_VARIABLES)}")
     if "zeta" in overrides and ({"c1", "c2"} & set(overrides)):
         raise ParameterError("give either zeta or c1/c2, not both: zeta sets c1 and c2")
-    checked = {}
-    for name, value in overrides.items():
-        arr = np.array(value, dtype=float)
-        low, high, unit = STUDY_VARIABLES[name]
-        bad = ~np.isfinite(arr) | (arr < low) | (arr > high)
-        if bad.any():
-            raise ParameterError(
-                f"study variable {name}={float(arr[bad].ravel()[0])!r} {unit} is outside the physical range [{low:g}, {high:g}] {unit}"
-            )
-        checked[name] = arr
-    try:
-        np.broadcast_shapes(*(a.shape for a in checked.values()))
-    except ValueError:
-        shapes = {k: v.shape for k, v in checked.items()}
-        raise DimensionError(f"study variables do not broadcast together: {shapes}") from None
-    return checked
+    return checked_arrays(overrides, STUDY_VARIABLES, "study variable")[0]
 
 
 def damping_for_ratio(zeta, m, k1, k2, k3, k4, theta1, theta2) -> tuple[np.ndarray, np.ndarray]:

@@ -595,24 +595,34 @@ def _batch_parameters(params, overrides) -> tuple[dict[str, np.ndarray], np.ndar
         raise ParameterError(f"unknown parameter(s) {sorted(unknown)}; known: {sorted(PARAMETER_RANGES)} and 'mu'")
     if "mu" not in values:
         raise ParameterError("mu (friction coefficient) is missing: give it in overrides, e.g. {'mu': 0.5}")
-    ranges = PARAMETER_RANGES | {"mu": (*_MU_RANGE, "")}
+    arrays, shape = checked_arrays(values, PARAMETER_RANGES | {"mu": (*_MU_RANGE, "")}, "parameter")
+    mu = arrays.pop("mu")
+    return arrays, mu, shape
+
+
+def checked_arrays(values: Mapping[str, Any], ranges: Mapping[str, tuple[float, float, str]],
+                   what: str) -> tuple[dict[str, np.ndarray], tuple[int, ...]]:
+    """Float copies of ``values``, each finite within ``ranges[name]`` ``(low, high, unit)``, and their broadcast shape.
+
+    ``what`` names the values in the errors (``"parameter"``, ``"study variable"``); every name
+    must be in ``ranges``.
+    """
     arrays = {}
     for name, value in values.items():
         try:
-            a = np.asarray(value, dtype=float)
+            a = np.array(value, dtype=float)
         except (TypeError, ValueError):
-            raise ParameterError(f"parameter {name}={value!r} is not numeric") from None
+            raise ParameterError(f"{what} {name}={value!r} is not numeric") from None
         low, high, unit = ranges[name]
         bad = ~(np.isfinite(a) & (a >= low) & (a <= high))
         if bad.any():
-            raise ParameterError(f"parameter {name}={float(a[bad].ravel()[0])!r} {unit} is outside the physical range [{low:g}, {high:g}] {unit}")
+            raise ParameterError(f"{what} {name}={float(a[bad].ravel()[0])!r} {unit} is outside the physical range [{low:g}, {high:g}] {unit}")
         arrays[name] = a
     try:
         shape = np.broadcast_shapes(*(a.shape for a in arrays.values()))
     except ValueError:
-        raise DimensionError("parameter arrays do not broadcast: " + ", ".join(f"{k} {a.shape}" for k, a in arrays.items())) from None
-    mu = arrays.pop("mu")
-    return arrays, mu, shape
+        raise DimensionError(f"{what} arrays do not broadcast: " + ", ".join(f"{k} {a.shape}" for k, a in arrays.items())) from None
+    return arrays, shape
 
 
 def _initial_state(initial, shape) -> np.ndarray:
