@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ..errors import IdentificationError, ParameterError
 from ..frf import FRFSet
@@ -260,20 +261,13 @@ def _without_duplicates(selection: SelectedPoles) -> tuple[np.ndarray, tuple[dic
     return poles[keep], dropped
 
 
-@contextlib.contextmanager
-def _one_blas_thread():
-    """Limit BLAS to one thread (threadpoolctl, when installed).
+def _one_blas_thread() -> threadpool_limits:
+    """Limit BLAS to one thread (a context manager; threadpoolctl is a dependency, as for plscf).
 
     On the shared 2-core machine sdypy's LSCF is 10-15x faster so, and LSFD's thin QR and
     products 1.5-3x (measured 0.36-0.53 s vs 0.88-1.5 s on 120 x 3 x 7620 lines, 20 modes).
     """
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # optional: without it sdypy runs, only slower
-        yield
-        return
-    with threadpool_limits(limits=1, user_api="blas"):
-        yield
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _sdypy_column_picks(model, targets: np.ndarray) -> tuple[np.ndarray, list[str | None]]:
