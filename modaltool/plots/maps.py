@@ -13,6 +13,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from . import new_figure
+from .squeal import draw_root_locus
 
 STABLE, FLUTTER, DIVERGENCE, GROWS = "#e8e8e8", "#d62728", "#1f77b4", "#ff7f0e"
 
@@ -91,22 +92,16 @@ def friction_sweep_figure(sweep) -> Figure:
     rows = 3 if sweep.transient is not None else 2
     fig = new_figure(7.0, 2.6 * rows)
     axes = fig.subplots(rows, 1, sharex=True)
-    rl = sweep.root_locus
-    for branch in range(rl.frequency_hz.shape[1]):
-        axes[0].plot(rl.mu, rl.frequency_hz[:, branch], label=f"mode {branch + 1}")
-        axes[1].plot(rl.mu, rl.real_part[:, branch], label=f"mode {branch + 1}")
-    axes[0].set_ylabel("frequency (Hz)")
-    axes[1].set_ylabel("real part (1/s)")
-    axes[1].axhline(0.0, color="k", linewidth=0.6)
+    draw_root_locus(axes[0], axes[1], sweep.root_locus, sweep.critical)
+    axes[1].set_xlabel("")  # the bottom panel carries the mu label
     if sweep.critical is not None:
-        for ax in axes:
-            ax.axvline(sweep.critical.mu_c, color="grey", linestyle="--", linewidth=0.8)
         axes[0].set_title(f"mu_c = {sweep.critical.mu_c:.4f}, {sweep.critical.frequency_hz:.1f} Hz")
-    axes[0].legend(fontsize="small")
     if sweep.transient is not None:
         t = sweep.transient
         axes[2].semilogy(t.values, t.fields["amplitude_m"], "o-", color=GROWS)
         axes[2].set_ylabel("limit-cycle amplitude (m)")
+        if sweep.critical is not None:
+            axes[2].axvline(sweep.critical.mu_c, color="k", linestyle="--", linewidth=0.9)
     axes[-1].set_xlabel(_label("mu"))
     return fig
 
