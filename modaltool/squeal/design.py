@@ -154,7 +154,8 @@ def design_guidance(params: SquealParameters, mu_worst: float = 0.5, max_zeta: f
         raise ParameterError(f"max_zeta={max_zeta!r} must be in (0, 2]")
     if not max_factor > 1:
         raise ParameterError(f"max_factor={max_factor!r} must be > 1")
-    zeta_now = max(coordinate_damping_ratio(params))
+    present_ratios = coordinate_damping_ratio(params)
+    zeta_now = max(present_ratios)
     up = np.geomspace(1.0, max_factor, SCAN_POINTS)
     down = np.geomspace(1.0, 1.0 / max_factor, SCAN_POINTS)
     changes = (
@@ -169,6 +170,6 @@ def design_guidance(params: SquealParameters, mu_worst: float = 0.5, max_zeta: f
         mu_worst=float(mu_worst),
         present_max_real_part=float(stability(params, mu=mu_worst).max_real_part),
         present_gap_hz=float(frequency_gap_hz(params)),
-        present_damping_ratio=coordinate_damping_ratio(params),
+        present_damping_ratio=present_ratios,
         changes=changes,
     )
