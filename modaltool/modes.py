@@ -6,7 +6,7 @@ the undamped natural frequency in rad/s; ``natural_frequencies_hz = omega_r / 2 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -147,21 +147,15 @@ class ModalModel:
         def pick(a: np.ndarray | None, axis: int) -> np.ndarray | None:
             return None if a is None else np.take(a, idx, axis=axis)
 
-        return ModalModel(
+        return replace(
+            self,
             natural_frequencies_hz=self.natural_frequencies_hz[idx],
             damping_ratios=self.damping_ratios[idx],
             mode_shapes=self.mode_shapes[:, idx],
-            dofs=self.dofs,
-            reference_dofs=self.reference_dofs,
             participation_factors=pick(self.participation_factors, 1),
             residues=pick(self.residues, 2),
-            lower_residuals=self.lower_residuals,
-            upper_residuals=self.upper_residuals,
             mpc=pick(self.mpc, 0),
             mpd_deg=pick(self.mpd_deg, 0),
-            fit_correlation=self.fit_correlation,
-            condition=self.condition,
-            frf_type=self.frf_type,
             metadata=dict(self.metadata),
         )
 
