@@ -27,7 +27,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..errors import ParameterError
-from .model import PARAMETER_RANGES, SquealParameters, state_matrix, system_matrices
+from .model import PARAMETER_RANGES, SquealParameters, contact_stiffness, friction_stiffness, state_matrix, system_matrices
 
 #: A real eigenvalue has ``|Im| <= IMAG_RTOL * |lambda|`` (LAPACK returns exact zeros for real
 #: eigenvalues of a real matrix; the tolerance only guards against round-off in user arrays).
@@ -349,10 +349,10 @@ def coalescence_friction(params: SquealParameters) -> float | None:
     float or None
         The smallest positive real root, ``None`` when the modes never merge.
     """
-    M, _, K0 = _matrices(params, 0.0, {})
-    _, _, K1 = _matrices(params, 1.0, {})
-    k11, k22, k12s = K0[0, 0], K0[1, 1], K0[0, 1]
-    kfx, kfy = k12s - K1[0, 1], k12s - K1[1, 0]
+    v = parameter_arrays(params)
+    t1, t2 = np.deg2rad(v["theta1_deg"]), np.deg2rad(v["theta2_deg"])
+    k11, k22, k12s = (float(k) for k in contact_stiffness(v["k1"], v["k2"], v["k3"], v["k4"], t1, t2))
+    kfx, kfy = (float(k) for k in friction_stiffness(v["k3"], v["k4"], t1, t2))
     coefficients = [4 * kfx * kfy, -4 * k12s * (kfx + kfy), 4 * k12s**2 + (k11 - k22) ** 2]
     if coefficients[0] == 0 and coefficients[1] == 0:
         return None
