@@ -94,11 +94,12 @@ def read_model(path: Path) -> tuple[ModalModel, Geometry | None]:
     path : Path
         Truth JSON, modal_model.json, or UFF with dataset 55 (told by content, not extension).
     """
+    from ..io.records import read_file_bytes
     from ..io.uff import geometry_from_datasets, modal_model_from_datasets, read_datasets
 
     if not path.is_file():
         raise FileFormatError(path, "no such file")
-    head = path.read_bytes()[:64].lstrip()
+    head = read_file_bytes(path, limit=64).lstrip()
     if not head.startswith(b"{"):
         datasets = read_datasets(path)  # parsed once for the modes and the geometry
         return modal_model_from_datasets(path, datasets), geometry_from_datasets(path, datasets)
