@@ -281,7 +281,7 @@ class FRFSet:
         cols = _indices(self.reference_dofs, references, "reference")
         return replace(
             self,
-            frf=self.frf[np.ix_(rows, cols, np.arange(self.n_frequencies))],
+            frf=self.frf[np.ix_(rows, cols)],
             response_dofs=tuple(self.response_dofs[i] for i in rows),
             reference_dofs=tuple(self.reference_dofs[j] for j in cols),
         )
