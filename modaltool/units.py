@@ -1,4 +1,4 @@
-"""Units at the edges: brake line pressure parsing/formatting and FRF-type units.
+"""Units at the edges: brake line pressure parsing and formatting (FRF value units are in :mod:`modaltool.io.units`).
 
 Inside modaltool everything is SI (Pa, m, s, N, rad/s); text at the CLI and in files may use
 other units and is converted here, once.
