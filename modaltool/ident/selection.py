@@ -225,11 +225,13 @@ def select_automatic(diagram: StabilizationDiagram, min_support: float = 0.3) ->
     IdentificationError
         No cluster persists long enough (the message gives the best support found).
     """
-    kept = _supported_clusters(diagram, min_support)
+    need = _needed(diagram, min_support)
+    clusters = cluster_stable_poles(diagram)
+    kept = [c for c in clusters if c.size >= need]
     if not kept:
-        best = max((c.size for c in cluster_stable_poles(diagram)), default=0)
+        best = max((c.size for c in clusters), default=0)
         raise IdentificationError(
-            f"no mode is stable in {_needed(diagram, min_support)} of the {diagram.orders.size} orders "
+            f"no mode is stable in {need} of the {diagram.orders.size} orders "
             f"(min_support={min_support:g}); the best-supported stable pole persists over {best}: "
             "raise the order or loosen the criteria"
         )
