@@ -29,6 +29,13 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--debug", action="store_true", help="show the Python traceback of an internal error")
 
 
+def save_figures(args: argparse.Namespace, fig, path) -> list[str]:
+    """Write ``fig`` as PNG at ``path`` (and SVG with ``--svg``); the paths written, as text."""
+    from ..plots import save_figure
+
+    return [str(p) for p in save_figure(fig, path, svg=args.svg)]
+
+
 def pressure_arg(text: str) -> float:
     """argparse type: a line pressure with unit (``0.6MPa``, ``600kPa``, ``6bar``, ``87psi``) -> Pa."""
     try:

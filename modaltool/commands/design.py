@@ -7,8 +7,8 @@ import argparse
 import numpy as np
 
 from ..workspace import write_json
-from .common import floats_arg
-from .sweep import add_model_arguments, load_model, save_figures, study_folder, write_csv
+from .common import floats_arg, save_figures
+from .sweep import add_model_arguments, load_model, study_folder, write_csv
 
 NAME = "design"
 HELP = "design guidance: damping, mode separation and contact stiffness needed for stability at a worst-case mu"

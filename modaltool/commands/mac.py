@@ -13,7 +13,7 @@ from ..modes import ModalModel
 from ..pairing import CrossPairing, pair_conditions, parse_dof_selection, select_coupling_pair
 from ..units import same_pressure
 from ..workspace import Workspace, atomic_write
-from .common import floats_arg, pressure_arg
+from .common import floats_arg, pressure_arg, save_figures
 
 NAME = "mac"
 HELP = "AutoMAC of a fitted condition, the coupling mode pair, and cross-MAC against another condition"
@@ -132,7 +132,6 @@ def _cross(args, console, model: ModalModel, other: ModalModel, dofs) -> tuple[d
 
 
 def run(args: argparse.Namespace, console) -> dict:
-    from ..plots import save_figure
     from ..plots.mac import plot_mac, plot_mac_bars
     from ..plots.shapes import plot_mode_shapes
 
@@ -183,7 +182,7 @@ def run(args: argparse.Namespace, console) -> dict:
         files["crossmac_csv"] = str(_write_csv(folder / "crossmac.csv", cross.cross_mac, fa, fb))
         files["crossmac_json"] = str(workspace.save_record(model.condition, "crossmac", cross_result))
     for name, fig in figures.items():
-        files[f"{name}_png"] = [str(p) for p in save_figure(fig, folder / f"{name}.png", svg=args.svg)]
+        files[f"{name}_png"] = save_figures(args, fig, folder / f"{name}.png")
     files["pair_json"] = str(workspace.save_record(model.condition, "pair", record))
 
     result = {

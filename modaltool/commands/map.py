@@ -8,8 +8,9 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..workspace import write_json
+from .common import save_figures
 from .sweep import (
-    add_model_arguments, add_run_arguments, axis_arg, finite_or_none, load_model, run_options, save_figures,
+    add_model_arguments, add_run_arguments, axis_arg, finite_or_none, load_model, run_options,
     study_folder, write_csv,
 )
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import ParameterError, WorkspaceError
 from ..workspace import Workspace, atomic_write, write_json
-from .common import floats_arg, mu_range_arg, pressure_arg
+from .common import floats_arg, mu_range_arg, pressure_arg, save_figures
 
 NAME = "predict-squeal"
 HELP = "fit the 2-DOF squeal model to the MAC pair; critical friction, squeal frequency, limit cycle"
@@ -170,7 +170,6 @@ def _at_mu(params, mu: float, critical) -> dict:
 
 
 def run(args: argparse.Namespace, console) -> dict:
-    from ..plots import save_figure
     from ..plots.squeal import root_locus_figure, transient_figure
     from ..squeal.cea import coalescence_friction, critical_friction, modes, root_locus, undamped_natural_frequencies_hz
     from ..squeal.params import dump_parameters, parameters_to_mapping
@@ -235,8 +234,8 @@ def run(args: argparse.Namespace, console) -> dict:
         raise WorkspaceError(f"{params_file} is the --params input; copy it elsewhere first (predict-squeal never overwrites an input file)")
     title = f"{key}: fitted to the {pair_record['source']}" if pair_record else base_source
     files = {
-        "root_locus": [str(p) for p in save_figure(root_locus_figure(locus, critical, mu_values, title), folder / "root_locus.png", svg=args.svg)],
-        "transient": [str(p) for p in save_figure(transient_figure(figure_runs, title), folder / "transient.png", svg=args.svg)],
+        "root_locus": save_figures(args, root_locus_figure(locus, critical, mu_values, title), folder / "root_locus.png"),
+        "transient": save_figures(args, transient_figure(figure_runs, title), folder / "transient.png"),
         "params": str(atomic_write(params_file, dump_parameters(params, description=title))),
         "predict": str(folder / "predict.json"),
     }

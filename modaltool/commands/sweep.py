@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import ParameterError, WorkspaceError
 from ..workspace import Workspace, atomic_write, write_json
-from .common import floats_arg, pressure_arg
+from .common import floats_arg, pressure_arg, save_figures
 
 NAME = "sweep"
 HELP = "friction (root locus, amplitude), sliding-speed and normal-load studies of the squeal model"
@@ -124,12 +124,6 @@ def write_csv(path: Path, columns: dict) -> str:
     frame = pd.DataFrame({k: np.asarray(v).ravel() for k, v in columns.items()})
     atomic_write(path, lambda tmp: frame.to_csv(tmp, index=False))
     return str(path)
-
-
-def save_figures(args, fig, path: Path) -> list[str]:
-    from ..plots import save_figure
-
-    return [str(p) for p in save_figure(fig, path, svg=args.svg)]
 
 
 def finite_or_none(values) -> list:
