@@ -4,7 +4,6 @@ import subprocess
 import sys
 
 import numpy as np
-import pytest
 
 from modaltool.plots import maps
 from modaltool.squeal.design import design_guidance
