@@ -12,6 +12,7 @@ import pytest
 from modaltool.errors import DimensionError, IdentificationError, ParameterError
 from modaltool.frf import DOF, FRFSet
 from modaltool.ident import plscf as plscf_module
+from modaltool.ident import polyroots
 from modaltool.ident.plscf import PolesByOrder, min_lines, plscf
 from modaltool.mac import mac
 from modaltool.modes import modal_from_poles, poles_from_modal
@@ -187,6 +188,25 @@ class TestPoles:
         assert some.orders.tolist() == [8, 16]
         for n in (8, 16):
             assert np.allclose(some.at_order(n)[0], every.at_order(n)[0], rtol=1e-12)
+
+    def test_warm_started_roots_equal_the_companion_eigenvalues(self, monkeypatch):
+        # three references, 1 % noise, orders to 40 (companions up to 120 x 120): the iteration
+        # of polyroots answers (LAPACK at most on a few orders) and agrees with LAPACK everywhere
+        frf = drum_set(n_outputs=12, reference_deg=(0.0, 30.0, 75.0), noise=0.01, step_hz=2.0)
+        fallbacks = []
+        original = polyroots.companion_eigenvalues
+        monkeypatch.setattr(polyroots, "companion_eigenvalues", lambda a: fallbacks.append(len(a)) or original(a))
+        fast = plscf(frf, 40, band_hz=(100.0, 5200.0))
+        iterated = [n for n in fast.orders if 3 * n > polyroots.DIRECT_SIZE and n + 1 not in fallbacks]
+        assert len(iterated) >= 20
+        monkeypatch.setattr(polyroots, "DIRECT_SIZE", 10**6)
+        direct = plscf(frf, 40, band_hz=(100.0, 5200.0))
+        for n in fast.orders:
+            (p1, l1), (p2, l2) = fast.at_order(n), direct.at_order(n)
+            assert p1.shape == p2.shape, n
+            np.testing.assert_allclose(p1, p2, rtol=1e-8)
+            # participation vectors of well-separated poles: same up to rounding
+            assert np.abs(np.abs(np.sum(l1.conj() * l2, axis=0)) - 1).max(initial=0.0) < 1e-6
 
     def test_band_low_and_high_edges(self):
         frf = drum_set(modes=APPLIED[1:4], n_outputs=6, step_hz=4.0)

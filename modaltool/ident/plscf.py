@@ -32,8 +32,10 @@ Implementation notes (why it is fast)
   order ``n`` is the leading part of ``X_o = L^-1 S_o``:
   ``M_n = T_n - sum_{i <= n} sum_o x_oi^T x_oi`` (rows ``x_oi`` of ``X_o``, restricted to the
   order-``n`` columns), a running sum over ``i``.
-* Only eigenvalues are computed from the companion matrix; the participation factors are the
-  left null vectors of the small ``A(z)`` matrices, found in one batched SVD.
+* The roots of ``det A(z)`` of each order are found by an Ehrlich-Aberth iteration started from
+  the roots of the order below (:mod:`.polyroots`), checked, with the companion-matrix eigenvalues
+  as the fallback; the participation factors are the left null vectors of the small ``A(z)``
+  matrices, found in one batched SVD.
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ from threadpoolctl import threadpool_limits
 
 from ..errors import DimensionError, IdentificationError, ParameterError
 from ..frf import FRFSet
+from .polyroots import matrix_polynomial_roots
 
 __all__ = ["PolesByOrder", "plscf", "min_lines"]
 
@@ -286,24 +289,26 @@ def _reduced_normal_equations(h: np.ndarray, v: np.ndarray, theta: np.ndarray, n
         yield i, t[:cols, :cols] - eliminated[:cols, :cols]
 
 
-def _poles_of(m: np.ndarray, order: int, n_ref: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Upper-half-plane poles (rad/s) and unit participation factors from a reduced matrix."""
+def _poles_of(
+    m: np.ndarray, order: int, n_ref: int, dt: float, start: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Upper-half-plane poles (rad/s), unit participation factors and all roots ``z`` of one order.
+
+    ``start`` holds the roots of a lower order, the warm start of :mod:`.polyroots`.
+    """
     k = order * n_ref
     try:
         low = -np.linalg.solve(m[:k, :k], m[:k, k:])  # alpha_0..alpha_{n-1} stacked, (k, n_ref)
     except np.linalg.LinAlgError:
         raise IdentificationError(f"the reduced normal equations of order {order} are singular") from None
     alpha = np.concatenate([low, np.eye(n_ref)]).reshape(order + 1, n_ref, n_ref)
-    companion = np.zeros((k, k))
-    companion[:-n_ref, n_ref:] = np.eye(k - n_ref)
-    companion[-n_ref:, :] = -np.concatenate(list(alpha[:-1]), axis=1)
-    z = scipy.linalg.eigvals(companion, overwrite_a=True, check_finite=False)
-    z = z[(z.imag > 0) & (z != 0)]
+    roots = matrix_polynomial_roots(alpha, start)
+    z = roots[(roots.imag > 0) & (roots != 0)]
     poles = np.log(z) / dt
     order_idx = np.argsort(np.abs(poles))
     poles, z = poles[order_idx], z[order_idx]
     if n_ref == 1:
-        return poles, np.ones((1, poles.size), dtype=complex)
+        return poles, np.ones((1, poles.size), dtype=complex), roots
     # H = B A^-1 has the residue B v u^T / c at a pole, with A v = 0 and u^T A = 0: the reference
     # side of the residue, the participation factor, is the left null vector u of A(z)
     a_of_z = np.zeros((z.size, n_ref, n_ref), dtype=complex)
@@ -312,7 +317,7 @@ def _poles_of(m: np.ndarray, order: int, n_ref: int, dt: float) -> tuple[np.ndar
     u, _, _ = np.linalg.svd(a_of_z)
     participation = u[:, :, -1].conj().T  # (n_ref, n_p)
     big = participation[np.argmax(np.abs(participation), axis=0), np.arange(z.size)]
-    return poles, participation * (np.abs(big) / big)[None, :]
+    return poles, participation * (np.abs(big) / big)[None, :], roots
 
 
 def plscf(
@@ -382,13 +387,14 @@ def plscf(
     theta = 2 * np.pi * frf.frequency_hz[keep] * dt
     wanted = set(order_list.tolist())
     poles, participation = [], []
+    roots = None
     # many small dense problems: BLAS threads only add contention (10x slower measured with two
     # OpenBLAS threads on a shared 2-core machine), so the whole estimate runs on one; Python
     # threads over the orders were tried too and gave nothing (the LAPACK calls serialise)
     with threadpool_limits(limits=1, user_api="blas"):
         for order, m in _reduced_normal_equations(h, v, theta, n):
             if order in wanted:
-                p, l = _poles_of(m, order, n_ref, dt)
+                p, l, roots = _poles_of(m, order, n_ref, dt, roots)
                 poles.append(p)
                 participation.append(l)
                 if progress is not None:

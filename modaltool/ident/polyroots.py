@@ -1,0 +1,194 @@
+"""Eigenvalues of monic real matrix polynomials, warm-started from a neighbouring model order.
+
+A stabilization diagram needs every root of ``det A(z)`` for every model order, where
+``A(z) = sum_j alpha_j z^j`` is the ``l x l`` denominator of order ``n`` (``alpha_n = I``). The
+textbook route, the eigenvalues of the ``nl x nl`` block companion matrix, costs ``O((nl)^3)``
+per order and dominated the whole fit. The roots of order ``n`` are, to a few digits, the roots of
+order ``n - 1`` plus ``l`` new ones, so the Ehrlich-Aberth iteration started there converges in a
+handful of ``O(n (nl))`` sweeps. Each sweep takes a Newton step on ``det A`` at every root,
+corrected by the repulsion of all other approximations, which keeps the approximations on
+distinct roots.
+
+The iteration is checked, not trusted: it must converge within a sweep budget, the roots must
+reproduce the first two power sums of the companion matrix (``trace C`` and ``trace C^2``,
+known from ``alpha_{n-1}`` and ``alpha_{n-2}``), stay distinct, and come in conjugate pairs. Any
+failure falls back to the companion-matrix eigenvalues, so the result is never worse than LAPACK's.
+
+References
+----------
+L. W. Ehrlich, "A modified Newton method for polynomials", Comm. ACM 10 (1967) 107-108.
+O. Aberth, "Iteration methods for finding all zeros of a polynomial simultaneously",
+Math. Comp. 27 (1973) 339-344.
+D. A. Bini, V. Noferini, "Solving polynomial eigenvalue problems by means of the Ehrlich-Aberth
+method", Linear Algebra Appl. 439 (2013) 1130-1149.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+__all__ = ["companion_eigenvalues", "matrix_polynomial_roots"]
+
+#: Companion sizes up to this are solved by LAPACK directly: there the eigenvalue problem is
+#: cheaper than the per-sweep overhead of the iteration.
+DIRECT_SIZE = 48
+
+#: Sweep budget of the iteration; warm-started fits of measured FRFs need 8-17 sweeps.
+MAX_SWEEPS = 40
+
+#: Relative step below which a root is converged, and the tolerance of the post-checks.
+STEP_TOLERANCE = 1e-12
+CHECK_TOLERANCE = 1e-8
+
+
+def _check_coefficients(coefficients: np.ndarray) -> np.ndarray:
+    a = np.asarray(coefficients, dtype=float)
+    if a.ndim != 3 or a.shape[1] != a.shape[2] or a.shape[0] < 2:
+        raise ValueError(f"coefficients must have shape (n + 1, l, l) with n >= 1, got {a.shape}")
+    if not np.array_equal(a[-1], np.eye(a.shape[1])):
+        raise ValueError("the leading coefficient alpha_n must be the identity (monic polynomial)")
+    return a
+
+
+def companion_eigenvalues(coefficients: np.ndarray) -> np.ndarray:
+    """All roots of ``det A(z)`` as eigenvalues of the block companion matrix (LAPACK).
+
+    Parameters
+    ----------
+    coefficients : ndarray of float, shape (n + 1, l, l)
+        ``alpha_0 .. alpha_n`` of ``A(z) = sum_j alpha_j z^j``, ``alpha_n = I``.
+
+    Returns
+    -------
+    ndarray of complex, shape (n l,)
+        Exact conjugate pairs; real roots have zero imaginary part.
+    """
+    a = _check_coefficients(coefficients)
+    n, l = a.shape[0] - 1, a.shape[1]
+    k = n * l
+    companion = np.zeros((k, k))
+    companion[:-l, l:] = np.eye(k - l)
+    companion[-l:, :] = -np.concatenate(list(a[:-1]), axis=1)
+    return scipy.linalg.eigvals(companion, overwrite_a=True, check_finite=False)
+
+
+def _newton_steps(z: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """``det A(z) / (d/dz det A(z))`` at every ``z``, shape (n_z,).
+
+    Inside the unit disc ``A`` and ``A'`` are summed directly; outside, the reversed polynomial
+    in ``w = 1 / z`` is summed instead so that no power exceeds 1 in modulus.
+    """
+    n1, l, _ = a.shape
+    n = n1 - 1
+    flat = a.reshape(n1, l * l)
+    degree = np.arange(1, n1)
+    steps = np.empty(z.shape, dtype=complex)
+    inside = np.abs(z) <= 1.0
+    for part, reverse in ((inside, False), (~inside, True)):
+        if not part.any():
+            continue
+        x = 1.0 / z[part] if reverse else z[part]
+        c = flat[::-1] if reverse else flat
+        powers = np.empty((x.size, n1), dtype=complex)
+        powers[:, 0] = 1.0
+        powers[:, 1:] = x[:, None]
+        powers = np.cumprod(powers, axis=1)  # x^0 .. x^n
+        value = (powers @ c).reshape(-1, l, l)
+        slope = ((powers[:, :n] * degree) @ c[1:]).reshape(-1, l, l)
+        # d det / dx = sum over rows i of det(value with row i replaced by slope's row i)
+        rows = np.repeat(value[:, None], l, axis=1)
+        i = np.arange(l)
+        rows[:, i, i, :] = slope[:, i, :]
+        det = np.linalg.det(value)
+        ddet = np.linalg.det(rows).sum(axis=1)
+        if reverse:
+            # det A(z) = z^(nl) det Q(w): d ln det A / dz = nl / z - w^2 (det Q)' / det Q
+            steps[part] = det / (l * n / z[part] * det - x**2 * ddet)
+        else:
+            steps[part] = det / ddet
+    return steps
+
+
+def _aberth(a: np.ndarray, start: np.ndarray) -> np.ndarray | None:
+    """Ehrlich-Aberth iteration from ``start`` (n l,); None when it does not converge."""
+    z = start.astype(complex)
+    active = np.ones(z.size, dtype=bool)
+    previous = np.full(z.size, np.inf)
+    for _ in range(MAX_SWEEPS):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            return z
+        difference = z[idx, None] - z[None, :]
+        difference[np.arange(idx.size), idx] = np.inf
+        # coinciding approximations or a singular point give inf/nan: caught below, then LAPACK
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            newton = _newton_steps(z[idx], a)
+            repulsion = (1.0 / difference).sum(axis=1)
+            step = newton / (1.0 - newton * repulsion)
+        z[idx] -= step
+        size = np.abs(step)
+        scale = np.maximum(np.abs(z[idx]), 1e-8)
+        # converged: a tiny step, or a small one that no longer shrinks (rounding floor reached)
+        small = size <= STEP_TOLERANCE * scale
+        stalled = (size <= 1e-9 * scale) & (size > 0.25 * previous[idx])
+        previous[idx] = size
+        active[idx] = ~(small | stalled)
+        if not np.all(np.isfinite(z[idx])):
+            return None
+    return z if not active.any() else None
+
+
+def _consistent(z: np.ndarray, a: np.ndarray) -> bool:
+    """The roots reproduce trace C and trace C^2, are distinct and closed under conjugation."""
+    if not np.all(np.isfinite(z)):
+        return False
+    size = np.abs(z)
+    trace_c = -np.trace(a[-2])
+    trace_c2 = np.trace(a[-2] @ a[-2]) - (2.0 * np.trace(a[-3]) if a.shape[0] > 2 else 0.0)
+    if abs(z.sum() - trace_c) > CHECK_TOLERANCE * max(size.sum(), 1.0):
+        return False
+    if abs((z**2).sum() - trace_c2) > CHECK_TOLERANCE * max((size**2).sum(), 1.0):
+        return False
+    gap = np.abs(z[:, None] - z[None, :]) + np.diag(np.full(z.size, np.inf))
+    if np.any(gap.min(axis=1) <= CHECK_TOLERANCE * np.maximum(size, 1e-8)):
+        return False
+    upper = z.imag > CHECK_TOLERANCE * size
+    lower = z.imag < -CHECK_TOLERANCE * size
+    return int(upper.sum()) == int(lower.sum())
+
+
+def matrix_polynomial_roots(coefficients: np.ndarray, start: np.ndarray | None = None) -> np.ndarray:
+    """All roots of ``det A(z)`` for a monic real matrix polynomial, warm-started when possible.
+
+    Parameters
+    ----------
+    coefficients : ndarray of float, shape (n + 1, l, l)
+        ``alpha_0 .. alpha_n`` of ``A(z) = sum_j alpha_j z^j``, ``alpha_n = I``.
+    start : ndarray of complex, shape (m,), optional
+        Approximate roots, e.g. the roots of the polynomial of the previous model order
+        (``m <= n l``); the remaining ``n l - m`` start on a circle. Without it, or for small
+        problems, the companion-matrix eigenvalues are returned.
+
+    Returns
+    -------
+    ndarray of complex, shape (n l,)
+        The roots in no particular order. Roots within ``1e-8 |z|`` of the real axis are
+        returned real, so conjugate pairs and real roots are told apart as LAPACK does.
+    """
+    a = _check_coefficients(coefficients)
+    n, l = a.shape[0] - 1, a.shape[1]
+    total = n * l
+    if start is None or total <= DIRECT_SIZE or np.size(start) > total:
+        return companion_eigenvalues(a)
+    start = np.asarray(start, dtype=complex).ravel()
+    missing = total - start.size
+    # new approximations on a circle inside the unit disc, rotated off the real axis so that
+    # none starts on a root's conjugate or on the real line
+    angles = 0.5 + 2.0 * np.pi * np.arange(missing) / max(missing, 1)
+    z = _aberth(a, np.concatenate([start, 0.9 * np.exp(1j * angles)]))
+    if z is None or not _consistent(z, a):
+        return companion_eigenvalues(a)
+    real = np.abs(z.imag) <= CHECK_TOLERANCE * np.abs(z)
+    z[real] = z[real].real
+    return z
