@@ -77,7 +77,8 @@ def _direct_reduced_matrix(h, v, theta, order):
 
 class TestReducedNormalEquations:
     @pytest.mark.parametrize("per_output, uneven", [(False, False), (True, False), (False, True)])
-    def test_reuse_across_orders_equals_direct_computation(self, per_output, uneven):
+    def test_reuse_across_orders_equals_direct_computation(self, per_output, uneven, monkeypatch):
+        monkeypatch.setattr(plscf_module, "_OUTPUT_BLOCK", 3)  # 4 outputs: a full and a partial block
         rng = np.random.default_rng(0)
         n_out, n_ref, n_lines, top = 4, 2, 70, 7
         theta = np.linspace(0.05, np.pi, n_lines)

@@ -45,6 +45,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 import scipy.linalg
+import scipy.linalg.blas
 import scipy.signal
 from threadpoolctl import threadpool_limits
 
@@ -109,6 +110,12 @@ def min_lines(order: int, n_outputs: int, n_references: int) -> int:
         Sizes of the polyreference FRF matrix.
     """
     return int(np.ceil((order + 1) * (n_outputs + n_references) / n_outputs)) + 1
+
+
+#: Outputs per block in _reduced_normal_equations: the per-output temporaries of a block (chirp-z
+#: buffers, S, its transpose) stay at a few MB. Forming them for all outputs at once (tens of MB
+#: each) cost more in fresh memory than the arithmetic.
+_OUTPUT_BLOCK = 16
 
 
 def _lag_sums(values: np.ndarray, theta: np.ndarray, max_lag: int) -> np.ndarray:
@@ -250,9 +257,9 @@ def _reduced_normal_equations(h: np.ndarray, v: np.ndarray, theta: np.ndarray, n
     Parameters
     ----------
     h : ndarray of complex, shape (n_outputs, n_references, n_lines)
-        Scaled FRFs in the band.
+        FRFs in the band (a view is fine: it is read block by block, never copied whole).
     v : ndarray of float, shape (1 or n_outputs, n_lines)
-        Squared weights.
+        Squared weights (any overall scale).
     theta : ndarray of float, shape (n_lines,)
         ``omega_k dt``, radians.
     n : int
@@ -265,28 +272,39 @@ def _reduced_normal_equations(h: np.ndarray, v: np.ndarray, theta: np.ndarray, n
         Columns ordered degree-major, reference-minor (``j n_references + r``).
     """
     n_out, n_ref, _ = h.shape
+    cols = (n + 1) * n_ref
     lag = _toeplitz_index(n)
-    vh = v[:, None, :] * h
     # R_o[i, j] = Re sum_k v_ok Omega_k^(j - i)  (one R for all outputs unless weights differ)
     r = _lag_sums(v.astype(complex), theta, n).real[:, lag]  # (1|n_out, n+1, n+1)
-    # S_o[i, j nr + r] = -Re sum_k v_ok H_okr Omega_k^(j - i)
-    s = -_lag_sums(vh, theta, n).real[:, :, lag]  # (n_out, nr, n+1, n+1)
-    s = s.transpose(0, 2, 3, 1).reshape(n_out, n + 1, (n + 1) * n_ref)
-    # T[i nr + r, j nr + s] = Re sum_o sum_k v_ok conj(H_okr) H_oks Omega_k^(j - i), summed over o first
-    t = _lag_sums(np.einsum("ork,osk->rsk", vh.conj(), h), theta, n).real[:, :, lag]
-    t = t.transpose(2, 0, 3, 1).reshape((n + 1) * n_ref, (n + 1) * n_ref)
     chol, kept = _nested_cholesky(r)
-    s = np.where(kept[:, :, None], s, 0.0)
-    if chol.shape[0] == 1:
-        x = scipy.linalg.solve_triangular(chol[0], s.transpose(1, 0, 2).reshape(n + 1, -1), lower=True)
-        x = x.reshape(n + 1, n_out, -1)  # (n+1, n_out, cols)
-    else:
-        x = scipy.linalg.solve_triangular(chol, s, lower=True).transpose(1, 0, 2)  # batched over outputs
-    eliminated = np.zeros_like(t)
+    x = np.empty((n + 1, n_out, cols))
+    per_line = np.zeros((h.shape[2], n_ref, n_ref), dtype=complex)
+    for start in range(0, n_out, _OUTPUT_BLOCK):
+        block = slice(start, min(start + _OUTPUT_BLOCK, n_out))
+        b = block.stop - block.start
+        vb = v if v.shape[0] == 1 else v[block]
+        vh = vb[:, None, :] * h[block]
+        # T[i nr + r, j nr + s] = Re sum_o sum_k v_ok conj(H_okr) H_oks Omega_k^(j - i): the
+        # per-line (n_ref x n_ref) products are summed over outputs before any lag sum
+        per_line += vh.transpose(2, 1, 0).conj() @ h[block].transpose(2, 0, 1)
+        # S_o[i, j nr + r] = -Re sum_k v_ok H_okr Omega_k^(j - i)
+        sb = -_lag_sums(vh, theta, n).real[:, :, lag]  # (b, nr, n+1, n+1)
+        sb = sb.transpose(0, 2, 3, 1).reshape(b, n + 1, cols)
+        sb = np.where((kept if chol.shape[0] == 1 else kept[block])[:, :, None], sb, 0.0)
+        if chol.shape[0] == 1:
+            xb = scipy.linalg.solve_triangular(chol[0], sb.transpose(1, 0, 2).reshape(n + 1, -1), lower=True)
+            x[:, block] = xb.reshape(n + 1, b, cols)
+        else:
+            x[:, block] = scipy.linalg.solve_triangular(chol[block], sb, lower=True).transpose(1, 0, 2)
+    t = _lag_sums(per_line.transpose(1, 2, 0), theta, n).real[:, :, lag]
+    t = t.transpose(2, 0, 3, 1).reshape(cols, cols)
+    # running sum of x_i^T x_i, upper triangle only (BLAS syrk: a quarter of the time of a matmul)
+    eliminated = np.zeros_like(t, order="F")
     for i in range(n + 1):
-        eliminated += x[i].T @ x[i]
-        cols = (i + 1) * n_ref
-        yield i, t[:cols, :cols] - eliminated[:cols, :cols]
+        eliminated = scipy.linalg.blas.dsyrk(1.0, x[i], beta=1.0, c=eliminated, trans=1, lower=0, overwrite_c=1)
+        k = (i + 1) * n_ref
+        m = np.triu(t[:k, :k] - eliminated[:k, :k])
+        yield i, m + np.triu(m, 1).T
 
 
 def _poles_of(
@@ -298,9 +316,13 @@ def _poles_of(
     """
     k = order * n_ref
     try:
-        low = -np.linalg.solve(m[:k, :k], m[:k, k:])  # alpha_0..alpha_{n-1} stacked, (k, n_ref)
+        # M is a Schur complement of a Gram matrix: positive definite unless (nearly) singular
+        low = -scipy.linalg.cho_solve(scipy.linalg.cho_factor(m[:k, :k], check_finite=False), m[:k, k:])
     except np.linalg.LinAlgError:
-        raise IdentificationError(f"the reduced normal equations of order {order} are singular") from None
+        try:
+            low = -np.linalg.solve(m[:k, :k], m[:k, k:])
+        except np.linalg.LinAlgError:
+            raise IdentificationError(f"the reduced normal equations of order {order} are singular") from None
     alpha = np.concatenate([low, np.eye(n_ref)]).reshape(order + 1, n_ref, n_ref)
     roots = matrix_polynomial_roots(alpha, start)
     z = roots[(roots.imag > 0) & (roots != 0)]
@@ -378,11 +400,14 @@ def plscf(
             f"{n_ref} references needs at least {need}: lower the order or widen the band"
         )
     v = _weights(weighting, frf, keep)
-    h = frf.frf[:, :, keep]
-    rms = np.sqrt(np.mean(np.abs(h) ** 2))
-    if rms == 0:
+    lines = np.flatnonzero(keep)
+    h = frf.frf[:, :, lines[0] : lines[-1] + 1]  # the band is contiguous: a view, not a copy
+    power = sum(float(np.vdot(row, row).real) for row in h.reshape(-1, n_lines))
+    if power == 0:
         raise IdentificationError(f"the FRFs are zero everywhere in the band {lo:g}-{hi:g} Hz")
-    h = h / rms  # conditioning only: a scalar scale changes neither poles nor participation
+    # conditioning only: scaling the FRFs by 1 / rms, equivalently the weights by 1 / rms^2,
+    # scales M uniformly and changes neither poles nor participation
+    v = v * (h.size / power)
     dt = 1.0 / (2.0 * hi)
     theta = 2 * np.pi * frf.frequency_hz[keep] * dt
     wanted = set(order_list.tolist())
