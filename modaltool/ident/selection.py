@@ -22,6 +22,7 @@ All three selections share one clustering of the stable poles across orders:
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -103,8 +104,10 @@ def cluster_stable_poles(diagram: StabilizationDiagram) -> tuple[np.ndarray, ...
     criteria = diagram.criteria
     stable = diagram.stable
     members: list[list[int]] = []
-    # Median frequency and damping of each cluster, updated only when the cluster grows
-    # (recomputing every cluster's median at every order dominated the clustering time).
+    # Each cluster's frequencies and dampings kept sorted, so that its medians cost O(1) when it
+    # grows (np.median per growth dominated the clustering time).
+    freq_sorted: list[list[float]] = []
+    damp_sorted: list[list[float]] = []
     freq_median: list[float] = []
     damp_median: list[float] = []
     for order in diagram.orders:
@@ -124,14 +127,23 @@ def cluster_stable_poles(diagram: StabilizationDiagram) -> tuple[np.ndarray, ...
             for i, c in zip(*linear_sum_assignment(cost)):
                 if eligible[i, c]:
                     members[c].append(int(rows[i]))
-                    freq_median[c] = float(np.median(diagram.frequency_hz[members[c]]))
-                    damp_median[c] = float(np.median(diagram.damping_ratio[members[c]]))
+                    bisect.insort(freq_sorted[c], float(diagram.frequency_hz[rows[i]]))
+                    bisect.insort(damp_sorted[c], float(diagram.damping_ratio[rows[i]]))
+                    freq_median[c], damp_median[c] = _sorted_median(freq_sorted[c]), _sorted_median(damp_sorted[c])
                     assigned[i] = True
         for row in rows[~assigned]:
             members.append([int(row)])
-            freq_median.append(float(diagram.frequency_hz[row]))
-            damp_median.append(float(diagram.damping_ratio[row]))
+            freq_sorted.append([float(diagram.frequency_hz[row])])
+            damp_sorted.append([float(diagram.damping_ratio[row])])
+            freq_median.append(freq_sorted[-1][0])
+            damp_median.append(damp_sorted[-1][0])
     return _merge_split_clusters(diagram, [np.array(m, dtype=int) for m in members])
+
+
+def _sorted_median(values: list[float]) -> float:
+    """Median of an ascending list (as np.median)."""
+    half = len(values) // 2
+    return values[half] if len(values) % 2 else 0.5 * (values[half - 1] + values[half])
 
 
 def _merge_split_clusters(diagram: StabilizationDiagram, clusters: list[np.ndarray]) -> tuple[np.ndarray, ...]:
@@ -143,12 +155,13 @@ def _merge_split_clusters(diagram: StabilizationDiagram, clusters: list[np.ndarr
     """
     criteria = diagram.criteria
     while len(clusters) > 1:
-        f = np.array([np.median(diagram.frequency_hz[c]) for c in clusters])
-        z = np.array([np.median(diagram.damping_ratio[c]) for c in clusters])
-        part = diagram.participation[:, [_representative(diagram, c) for c in clusters]]
+        f, z = _cluster_medians(clusters, diagram.frequency_hz, diagram.damping_ratio)
+        part = diagram.participation[:, _representatives(diagram, clusters)]
         df, dz, vmac, distance = pole_distance(f, z, part, f, z, part, criteria)
-        orders = [set(diagram.order[c].tolist()) for c in clusters]
-        disjoint = np.array([[not (a & b) for b in orders] for a in orders])
+        holds = np.zeros((len(clusters), int(diagram.orders.max()) + 1), dtype=np.float32)
+        for k, c in enumerate(clusters):
+            holds[k, diagram.order[c]] = 1.0
+        disjoint = (holds @ holds.T) == 0  # no order in common
         eligible = (df <= criteria.frequency_tol) & (dz <= criteria.damping_tol) & (vmac >= criteria.vector_mac_tol)
         eligible &= disjoint & ~np.eye(len(clusters), dtype=bool)
         if not eligible.any():
@@ -160,11 +173,21 @@ def _merge_split_clusters(diagram: StabilizationDiagram, clusters: list[np.ndarr
     return tuple(clusters)
 
 
-def _representative(diagram: StabilizationDiagram, rows: np.ndarray) -> int:
-    """The member closest, in the complex plane, to the median pole of the cluster."""
-    poles = diagram.pole[rows]
-    centre = np.median(poles.real) + 1j * np.median(poles.imag)
-    return int(rows[np.argmin(np.abs(poles - centre))])
+def _cluster_medians(clusters: Sequence[np.ndarray], *values: np.ndarray) -> list[np.ndarray]:
+    """Per cluster, the median of each per-row value array: one (n_clusters,) array per input."""
+    width = max(c.size for c in clusters)
+    padded = np.full((len(values), len(clusters), width), np.nan)
+    for k, c in enumerate(clusters):
+        padded[:, k, : c.size] = [v[c] for v in values]
+    return list(np.nanmedian(padded, axis=2))
+
+
+def _representatives(diagram: StabilizationDiagram, clusters: Sequence[np.ndarray]) -> np.ndarray:
+    """Per cluster, the row of the member closest in the complex plane to the cluster's median pole."""
+    if not clusters:
+        return np.zeros(0, dtype=int)
+    real, imag = _cluster_medians(clusters, diagram.pole.real, diagram.pole.imag)
+    return np.array([int(c[np.argmin(np.abs(diagram.pole[c] - centre))]) for c, centre in zip(clusters, real + 1j * imag)])
 
 
 def _selected(diagram: StabilizationDiagram, clusters: Sequence[np.ndarray], rows: Sequence[int], method: str) -> SelectedPoles:
@@ -235,7 +258,7 @@ def select_automatic(diagram: StabilizationDiagram, min_support: float = 0.3) ->
             f"(min_support={min_support:g}); the best-supported stable pole persists over {best}: "
             "raise the order or loosen the criteria"
         )
-    return _selected(diagram, kept, [_representative(diagram, c) for c in kept], "automatic")
+    return _selected(diagram, kept, _representatives(diagram, kept), "automatic")
 
 
 def select_near(
@@ -279,7 +302,7 @@ def select_near(
     if not tolerance > 0:
         raise ParameterError(f"tolerance must be > 0, got {tolerance!r}")
     clusters = _supported_clusters(diagram, min_support)
-    reps = np.array([_representative(diagram, c) for c in clusters], dtype=int)
+    reps = _representatives(diagram, clusters)
     if reps.size == 0:
         raise IdentificationError(f"no stable pole persists in the diagram to match {_hz_list(targets)}")
     f = diagram.frequency_hz[reps]
