@@ -184,7 +184,9 @@ class FRFSet:
 
     def __post_init__(self) -> None:
         freq = np.array(self.frequency_hz, dtype=float).reshape(-1)
-        frf = np.array(self.frf, dtype=complex)
+        # C order whatever the input layout (fancy indexing and transposes hand over strided
+        # arrays): every FRF is then one contiguous row for the estimators' BLAS calls
+        frf = np.array(self.frf, dtype=complex, order="C")
         if frf.ndim != 3:
             raise DimensionError(f"frf must be 3-D (n_outputs, n_references, n_frequencies), got shape {frf.shape}")
         if freq.size < 2:
@@ -269,7 +271,8 @@ class FRFSet:
                 f"band {low_hz}:{high_hz} Hz keeps {int(keep.sum())} lines of "
                 f"{self.frequency_hz[0]:g}-{self.frequency_hz[-1]:g} Hz; need at least 2"
             )
-        return replace(self, frequency_hz=self.frequency_hz[keep], frf=self.frf[:, :, keep])
+        lines = np.flatnonzero(keep)  # contiguous on the increasing axis: slice, not fancy-index
+        return replace(self, frequency_hz=self.frequency_hz[keep], frf=self.frf[:, :, lines[0] : lines[-1] + 1])
 
     def select(
         self,

@@ -168,11 +168,14 @@ def lsfd(frf: FRFSet, poles: np.ndarray, band_hz: tuple[float, float] | None = N
             "two poles coincide or the band holds too few lines"
         )
     n_out, n_ref, n_f = data.frf.shape
-    h = data.frf.reshape(n_out * n_ref, n_f)  # (n_frf, n_f), a view
-    # Q^T [Re h; Im h] without stacking the data: the real and imaginary halves of Q separately.
-    qty = (h.real @ q[:n_f] + h.imag @ q[n_f:]).T
+    # Real GEMMs on the interleaved (re, im) float view of the complex data: no copies of the
+    # FRFs, and half the work of complex products with a real factor.
+    h = data.frf.reshape(n_out * n_ref, n_f).view(float)  # (n_frf, 2 n_f); FRFSet data is C-ordered
+    q_interleaved = np.empty((2 * n_f, n_unknowns))
+    q_interleaved[0::2], q_interleaved[1::2] = q[:n_f], q[n_f:]
+    qty = (h @ q_interleaved).T  # Q^T [Re h; Im h]
     x = scipy.linalg.solve_triangular(r, qty, check_finite=False) / scale[:, None]  # (n_unknowns, n_frf)
-    synthesized = (x.T @ b.T).reshape(n_out, n_ref, n_f)
+    synthesized = (x.T @ np.ascontiguousarray(b.T).view(float)).view(complex).reshape(n_out, n_ref, n_f)
     m = p.size
     coef = x[0 : 2 * m : 2] + 1j * x[1 : 2 * m : 2]  # (n_modes, n_frf)
     residues = coef.T.reshape(n_out, n_ref, m)
