@@ -14,7 +14,10 @@ side. Not a test (pytest does not collect benchmarks/).
   ``QT_QPA_PLATFORM=offscreen``): polynomial orders 2..N, the stable poles closest to the true
   frequencies, ``compute_shapes``; skipped with a note otherwise.
 
-Usage: ``python benchmarks/bench_fit.py [--quick] [--order N] [--skip-sdypy]``
+Each library runs ``--repeat`` times (default 3) on the same data; the fastest run is reported
+(the ``timeit`` convention: the others measure the machine, not the code) and its accuracy.
+
+Usage: ``python benchmarks/bench_fit.py [--quick] [--order N] [--repeat N] [--skip-sdypy]``
 """
 
 from __future__ import annotations
@@ -141,10 +144,23 @@ def run_sdynpy(frf: FRFSet, band, order: int, targets):
     return wall, top["omega"][pick] / (2 * np.pi), top["zeta"][pick], shapes
 
 
+def fastest(repeat: int, run, *args):
+    """The result of the fastest of ``repeat`` calls of ``run(*args)`` (wall time first), or None."""
+    best = None
+    for _ in range(max(1, repeat)):
+        out = run(*args)
+        if out is None:
+            return None
+        if best is None or out[0][0] < best[0][0]:
+            best = out
+    return best
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="40 DOFs, 2 references, 4096 lines, 10 modes, order 60")
     parser.add_argument("--order", type=int, help="highest model order (default 100, 60 with --quick)")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per library, the fastest is reported (default 3)")
     parser.add_argument("--skip-sdypy", action="store_true", help="modaltool only")
     args = parser.parse_args()
     size = (40, 2, 4096, 10) if args.quick else (120, 3, 8192, 20)
@@ -154,16 +170,17 @@ def main() -> None:
           f"(close pair {fn[size[3] // 2 - 1]:.1f}/{fn[size[3] // 2]:.1f} Hz), 1 % noise, "
           f"band {band[0]:.0f}-{band[1]:.0f} Hz, max order {order}")
     rows = []
-    wall, gf, gz, gs, steps = run_modaltool(frf, band, order)
+    wall, gf, gz, gs, steps = fastest(args.repeat, run_modaltool, frf, band, order)
     rows.append(("modaltool", wall, *accuracy(fn, zeta, shapes, gf, gz, gs), ", ".join(f"{k} {v:.2f}s" for k, v in steps.items())))
     if not args.skip_sdypy:
-        wall, gf, gz, gs, failed = run_sdypy(frf, band, order, fn)
+        wall, gf, gz, gs, failed = fastest(args.repeat, run_sdypy, frf, band, order, fn)
         rows.append(("sdypy-EMA", wall, *accuracy(fn, zeta, shapes, gf, gz, gs), f"1 BLAS thread, {size[1]} columns, {failed} failed"))
-    sdynpy = run_sdynpy(frf, band, order, fn)
+    sdynpy = fastest(args.repeat, run_sdynpy, frf, band, order, fn)
     if sdynpy is not None:
         wall, gf, gz, gs = sdynpy
         rows.append(("SDynPy", wall, *accuracy(fn, zeta, shapes, gf, gz, gs), "PolyPy, 1 BLAS thread, true frequencies as guesses"))
     print()
+    print(f"fastest of {args.repeat} runs each")
     print(f"{'library':<11} {'wall s':>8} {'ratio':>7} {'CPU s':>8} {'ratio':>7} {'max df %':>9} {'max dz %':>9} {'min MAC':>8} {'missed':>6}  notes")
     base_wall, base_cpu = rows[0][1]
     for name, (wall, cpu), ferr, zerr, m, missed, notes in rows:

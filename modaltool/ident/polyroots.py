@@ -73,45 +73,80 @@ def companion_eigenvalues(coefficients: np.ndarray) -> np.ndarray:
     return scipy.linalg.eigvals(companion, overwrite_a=True, check_finite=False)
 
 
-def _newton_steps(z: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """``det A(z) / (d/dz det A(z))`` at every ``z``, shape (n_z,).
+def _det_and_slope(value: np.ndarray, slope: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``det V`` and its derivative ``sum_ij cof(V)_ij V'_ij`` for stacks (n_z, l, l).
 
-    Inside the unit disc ``A`` and ``A'`` are summed directly; outside, the reversed polynomial
-    in ``w = 1 / z`` is summed instead so that no power exceeds 1 in modulus.
+    Cofactors in closed form for ``l <= 3`` (the usual reference counts); above, the derivative
+    is the sum over rows ``i`` of ``det(V with row i replaced by row i of V')``.
     """
-    n1, l, _ = a.shape
-    n = n1 - 1
-    flat = a.reshape(n1, l * l)
-    degree = np.arange(1, n1)
-    steps = np.empty(z.shape, dtype=complex)
-    inside = np.abs(z) <= 1.0
-    for part, reverse in ((inside, False), (~inside, True)):
-        if not part.any():
-            continue
-        x = 1.0 / z[part] if reverse else z[part]
-        c = flat[::-1] if reverse else flat
-        powers = np.empty((x.size, n1), dtype=complex)
-        powers[:, 0] = 1.0
-        powers[:, 1:] = x[:, None]
-        powers = np.cumprod(powers, axis=1)  # x^0 .. x^n
-        value = (powers @ c).reshape(-1, l, l)
-        slope = ((powers[:, :n] * degree) @ c[1:]).reshape(-1, l, l)
-        # d det / dx = sum over rows i of det(value with row i replaced by slope's row i)
+    l = value.shape[-1]
+    if l == 1:
+        return value[:, 0, 0], slope[:, 0, 0]
+    if l == 2:
+        cof = np.stack([value[:, 1, 1], -value[:, 1, 0], -value[:, 0, 1], value[:, 0, 0]], axis=-1).reshape(-1, 2, 2)
+    elif l == 3:
+        # cofactor row i is the cross product of rows i + 1 and i + 2 (cyclic)
+        r1, r2 = value[:, [1, 2, 0], :], value[:, [2, 0, 1], :]
+        cof = r1[:, :, [1, 2, 0]] * r2[:, :, [2, 0, 1]] - r1[:, :, [2, 0, 1]] * r2[:, :, [1, 2, 0]]
+    else:
         rows = np.repeat(value[:, None], l, axis=1)
         i = np.arange(l)
         rows[:, i, i, :] = slope[:, i, :]
-        det = np.linalg.det(value)
-        ddet = np.linalg.det(rows).sum(axis=1)
-        if reverse:
-            # det A(z) = z^(nl) det Q(w): d ln det A / dz = nl / z - w^2 (det Q)' / det Q
-            steps[part] = det / (l * n / z[part] * det - x**2 * ddet)
-        else:
-            steps[part] = det / ddet
-    return steps
+        return np.linalg.det(value), np.linalg.det(rows).sum(axis=1)
+    return (value[:, 0, :] * cof[:, 0, :]).sum(axis=-1), (slope * cof).sum(axis=(1, 2))
+
+
+class _Polynomial:
+    """Coefficients of ``A`` and ``A'``, forward and reversed, prepared once per polynomial."""
+
+    def __init__(self, a: np.ndarray):
+        n1, self.l, _ = a.shape
+        self.n = n1 - 1
+        flat = a.reshape(n1, -1).astype(complex)
+        degree = np.arange(1, n1)[:, None]
+        self.forward = (flat, degree * flat[1:])
+        self.reverse = (flat[::-1], degree * flat[::-1][1:])
+
+    def newton_steps(self, z: np.ndarray) -> np.ndarray:
+        """``det A(z) / (d/dz det A(z))`` at every ``z``, shape (n_z,).
+
+        Inside the unit disc ``A`` and ``A'`` are summed directly; outside, the reversed
+        polynomial in ``w = 1 / z`` is summed instead, so that no power exceeds 1 in modulus.
+        """
+        steps = np.empty(z.shape, dtype=complex)
+        inside = np.abs(z) <= 1.0
+        for part, reverse in ((inside, False), (~inside, True)):
+            if not part.any():
+                continue
+            x = 1.0 / z[part] if reverse else z[part]
+            c, dc = self.reverse if reverse else self.forward
+            powers = np.empty((x.size, self.n + 1), dtype=complex)
+            powers[:, 0] = 1.0
+            powers[:, 1:] = x[:, None]
+            powers = np.cumprod(powers, axis=1)  # x^0 .. x^n
+            value = (powers @ c).reshape(-1, self.l, self.l)
+            slope = (powers[:, :-1] @ dc).reshape(-1, self.l, self.l)
+            det, ddet = _det_and_slope(value, slope)
+            if reverse:
+                # det A(z) = z^(nl) det Q(w): d ln det A / dz = nl / z - w^2 (det Q)' / det Q
+                steps[part] = det / (self.l * self.n / z[part] * det - x**2 * ddet)
+            else:
+                steps[part] = det / ddet
+        return steps
+
+
+def _repulsion(z: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """``sum_{j != i} 1 / (z_i - z_j)`` for ``i`` in ``idx``, in real arithmetic (3x faster)."""
+    dr = z.real[idx, None] - z.real[None, :]
+    di = z.imag[idx, None] - z.imag[None, :]
+    square = dr * dr + di * di
+    square[np.arange(idx.size), idx] = np.inf
+    return (dr / square).sum(axis=1) - 1j * (di / square).sum(axis=1)
 
 
 def _aberth(a: np.ndarray, start: np.ndarray) -> np.ndarray | None:
     """Ehrlich-Aberth iteration from ``start`` (n l,); None when it does not converge."""
+    polynomial = _Polynomial(a)
     z = start.astype(complex)
     active = np.ones(z.size, dtype=bool)
     previous = np.full(z.size, np.inf)
@@ -119,13 +154,10 @@ def _aberth(a: np.ndarray, start: np.ndarray) -> np.ndarray | None:
         idx = np.flatnonzero(active)
         if idx.size == 0:
             return z
-        difference = z[idx, None] - z[None, :]
-        difference[np.arange(idx.size), idx] = np.inf
         # coinciding approximations or a singular point give inf/nan: caught below, then LAPACK
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            newton = _newton_steps(z[idx], a)
-            repulsion = (1.0 / difference).sum(axis=1)
-            step = newton / (1.0 - newton * repulsion)
+            newton = polynomial.newton_steps(z[idx])
+            step = newton / (1.0 - newton * _repulsion(z, idx))
         z[idx] -= step
         size = np.abs(step)
         scale = np.maximum(np.abs(z[idx]), 1e-8)
