@@ -73,39 +73,53 @@ def companion_eigenvalues(coefficients: np.ndarray) -> np.ndarray:
     return scipy.linalg.eigvals(companion, overwrite_a=True, check_finite=False)
 
 
-def _det_and_slope(value: np.ndarray, slope: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``det V`` and its derivative ``sum_ij cof(V)_ij V'_ij`` for stacks (n_z, l, l).
+#: Cofactors of a row-major 3 x 3 matrix ``v`` (9 columns): ``cof[:, k] = v[:, a] v[:, b] - v[:, c] v[:, d]``
+#: with ``(a, b, c, d)`` the k-th entries of these four index arrays.
+_COFACTORS_3X3 = (
+    np.array([4, 5, 3, 2, 0, 1, 1, 2, 0]), np.array([8, 6, 7, 7, 8, 6, 5, 3, 4]),
+    np.array([5, 3, 4, 1, 2, 0, 2, 0, 1]), np.array([7, 8, 6, 8, 6, 7, 4, 5, 3]),
+)
+
+
+def _det_and_slope(value: np.ndarray, slope: np.ndarray, l: int) -> tuple[np.ndarray, np.ndarray]:
+    """``det V`` and its derivative ``sum_ij cof(V)_ij V'_ij`` for row-major stacks (n_z, l * l).
 
     Cofactors in closed form for ``l <= 3`` (the usual reference counts); above, the derivative
     is the sum over rows ``i`` of ``det(V with row i replaced by row i of V')``.
     """
-    l = value.shape[-1]
     if l == 1:
-        return value[:, 0, 0], slope[:, 0, 0]
+        return value[:, 0], slope[:, 0]
     if l == 2:
-        cof = np.stack([value[:, 1, 1], -value[:, 1, 0], -value[:, 0, 1], value[:, 0, 0]], axis=-1).reshape(-1, 2, 2)
+        cof = value[:, [3, 2, 1, 0]] * np.array([1.0, -1.0, -1.0, 1.0])
     elif l == 3:
-        # cofactor row i is the cross product of rows i + 1 and i + 2 (cyclic)
-        r1, r2 = value[:, [1, 2, 0], :], value[:, [2, 0, 1], :]
-        cof = r1[:, :, [1, 2, 0]] * r2[:, :, [2, 0, 1]] - r1[:, :, [2, 0, 1]] * r2[:, :, [1, 2, 0]]
+        a, b, c, d = _COFACTORS_3X3
+        cof = value[:, a] * value[:, b] - value[:, c] * value[:, d]
     else:
-        rows = np.repeat(value[:, None], l, axis=1)
+        square = value.reshape(-1, l, l)
+        rows = np.repeat(square[:, None], l, axis=1)
         i = np.arange(l)
-        rows[:, i, i, :] = slope[:, i, :]
-        return np.linalg.det(value), np.linalg.det(rows).sum(axis=1)
-    return (value[:, 0, :] * cof[:, 0, :]).sum(axis=-1), (slope * cof).sum(axis=(1, 2))
+        rows[:, i, i, :] = slope.reshape(-1, l, l)[:, i, :]
+        return np.linalg.det(square), np.linalg.det(rows).sum(axis=1)
+    return (value[:, :l] * cof[:, :l]).sum(axis=1), (slope * cof).sum(axis=1)
 
 
 class _Polynomial:
-    """Coefficients of ``A`` and ``A'``, forward and reversed, prepared once per polynomial."""
+    """Coefficients of ``A`` and ``A'`` side by side, forward and reversed, prepared once."""
 
     def __init__(self, a: np.ndarray):
         n1, self.l, _ = a.shape
         self.n = n1 - 1
         flat = a.reshape(n1, -1).astype(complex)
-        degree = np.arange(1, n1)[:, None]
-        self.forward = (flat, degree * flat[1:])
-        self.reverse = (flat[::-1], degree * flat[::-1][1:])
+
+        def with_derivative(c: np.ndarray) -> np.ndarray:
+            # columns [A | A']: row j multiplies x^j; the derivative's row j is (j + 1) c_{j+1}
+            both = np.zeros((n1, 2 * c.shape[1]), dtype=complex)
+            both[:, : c.shape[1]] = c
+            both[:-1, c.shape[1] :] = np.arange(1, n1)[:, None] * c[1:]
+            return both
+
+        self.forward = with_derivative(flat)
+        self.reverse = with_derivative(flat[::-1])
 
     def newton_steps(self, z: np.ndarray) -> np.ndarray:
         """``det A(z) / (d/dz det A(z))`` at every ``z``, shape (n_z,).
@@ -115,18 +129,17 @@ class _Polynomial:
         """
         steps = np.empty(z.shape, dtype=complex)
         inside = np.abs(z) <= 1.0
+        ll = self.l * self.l
         for part, reverse in ((inside, False), (~inside, True)):
             if not part.any():
                 continue
             x = 1.0 / z[part] if reverse else z[part]
-            c, dc = self.reverse if reverse else self.forward
             powers = np.empty((x.size, self.n + 1), dtype=complex)
             powers[:, 0] = 1.0
             powers[:, 1:] = x[:, None]
             powers = np.cumprod(powers, axis=1)  # x^0 .. x^n
-            value = (powers @ c).reshape(-1, self.l, self.l)
-            slope = (powers[:, :-1] @ dc).reshape(-1, self.l, self.l)
-            det, ddet = _det_and_slope(value, slope)
+            both = powers @ (self.reverse if reverse else self.forward)
+            det, ddet = _det_and_slope(both[:, :ll], both[:, ll:], self.l)
             if reverse:
                 # det A(z) = z^(nl) det Q(w): d ln det A / dz = nl / z - w^2 (det Q)' / det Q
                 steps[part] = det / (self.l * self.n / z[part] * det - x**2 * ddet)
@@ -136,12 +149,18 @@ class _Polynomial:
 
 
 def _repulsion(z: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """``sum_{j != i} 1 / (z_i - z_j)`` for ``i`` in ``idx``, in real arithmetic (3x faster)."""
-    dr = z.real[idx, None] - z.real[None, :]
-    di = z.imag[idx, None] - z.imag[None, :]
-    square = dr * dr + di * di
-    square[np.arange(idx.size), idx] = np.inf
-    return (dr / square).sum(axis=1) - 1j * (di / square).sum(axis=1)
+    """``sum_{j != i} 1 / (z_i - z_j)`` for ``i`` in ``idx``.
+
+    Real arithmetic, and single precision after the double-precision differences: the term only
+    corrects the Newton step, whose size sets the final accuracy, and this is the iteration's
+    O(n^2) part (2x faster than in double, 3x faster than complex division).
+    """
+    dr = (z.real[idx, None] - z.real[None, :]).astype(np.float32)
+    di = (z.imag[idx, None] - z.imag[None, :]).astype(np.float32)
+    inverse = dr * dr + di * di
+    inverse[np.arange(idx.size), idx] = np.inf
+    np.divide(1.0, inverse, out=inverse)
+    return (dr * inverse).sum(axis=1, dtype=float) - 1j * (di * inverse).sum(axis=1, dtype=float)
 
 
 def _aberth(a: np.ndarray, start: np.ndarray) -> np.ndarray | None:
