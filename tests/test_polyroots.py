@@ -47,6 +47,17 @@ class TestMatrixPolynomialRoots:
             s = np.linalg.svd(value, compute_uv=False)
             assert s[-1] < 1e-10 * s[0]
 
+    @pytest.mark.parametrize("l", [1, 2, 3, 4, 5])
+    def test_determinant_and_its_derivative(self, l):
+        # d/dt det(V + t V') = det(V) trace(V^-1 V') (Jacobi's formula), for every closed form
+        rng = np.random.default_rng(10 + l)
+        v = rng.standard_normal((6, l, l)) + 1j * rng.standard_normal((6, l, l))
+        dv = rng.standard_normal((6, l, l)) + 1j * rng.standard_normal((6, l, l))
+        det, slope = polyroots._det_and_slope(v.reshape(6, -1), dv.reshape(6, -1), l)
+        want = np.linalg.det(v)
+        np.testing.assert_allclose(det, want, rtol=1e-12)
+        np.testing.assert_allclose(slope, want * np.trace(np.linalg.solve(v, dv), axis1=1, axis2=2), rtol=1e-10)
+
     @pytest.mark.parametrize("l", [1, 2, 3, 4])
     def test_warm_start_from_the_lower_order_matches_lapack(self, l, count_fallbacks):
         # the situation of a stabilization diagram: the order-n polynomial extends order n - 1
