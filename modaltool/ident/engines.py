@@ -421,6 +421,7 @@ def fit_modes(frf: FRFSet, options: FitOptions | None = None, progress: Callable
         # Refit without the rejected modes so that the synthesis is the model that is reported.
         fit = estimate(candidates[keep])
         shapes = mode_shapes(fit.residues, real_modes=options.real_modes)
+        model_mpc = mpc(shapes.shapes)
     freq_hz, zeta = modal_from_poles(fit.poles)
     order = np.argsort(freq_hz)
     sorted_shapes = shapes.shapes[:, order]
@@ -434,7 +435,7 @@ def fit_modes(frf: FRFSet, options: FitOptions | None = None, progress: Callable
         residues=fit.residues[:, :, order],
         lower_residuals=fit.lower_residuals,
         upper_residuals=fit.upper_residuals,
-        mpc=mpc(sorted_shapes),
+        mpc=model_mpc[order],
         mpd_deg=mpd_deg(sorted_shapes),
         fit_correlation=fit.fit_correlation,
         condition=frf.condition,
