@@ -370,8 +370,9 @@ def plscf(
         ``frf``: e.g. the inverse standard deviation of the FRF estimate. ``'unity'``: all 1.
     orders : sequence of int, optional
         Orders to return (each in ``1..max_order``); default every order ``1..max_order``.
-        The cost is dominated by the highest order, so asking for fewer orders saves only the
-        eigenvalue solutions.
+        The normal equations are formed at the highest order whatever the list, so asking for
+        fewer orders saves only root finding (each order starts from the roots of the previous
+        order computed).
     progress : callable, optional
         Called as ``progress(done, total)`` after each order's poles (for a progress bar).
 
