@@ -123,6 +123,19 @@ class TestMatrixPolynomialRoots:
         z = matrix_polynomial_roots(high, companion_eigenvalues(low))
         assert matched_error(z, companion_eigenvalues(high)) < 1e-7
 
+    def test_scaled_values_keep_the_null_vectors_and_do_not_overflow(self):
+        a = monic(np.random.default_rng(7), 120, 3)
+        z = np.array([0.3 + 0.4j, 0.99j, -1.5 + 2j, 1e4 + 1e4j])
+        got = polyroots.scaled_values(a, z)
+        for k, point in enumerate(z[:3]):
+            want = sum(c * point**j for j, c in enumerate(a))
+            if abs(point) > 1:
+                want = want / point ** (len(a) - 1)
+            np.testing.assert_allclose(got[k], want, rtol=1e-10, atol=1e-12 * np.abs(want).max())
+        # |z|^120 = 1e530 would overflow; the scaled value tends to the leading coefficient I
+        assert np.all(np.isfinite(got[3]))
+        np.testing.assert_allclose(got[3], np.eye(3), atol=1e-3)
+
     @pytest.mark.parametrize(
         "coefficients, match",
         [

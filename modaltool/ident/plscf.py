@@ -51,7 +51,7 @@ from threadpoolctl import threadpool_limits
 
 from ..errors import DimensionError, IdentificationError, ParameterError
 from ..frf import FRFSet
-from .polyroots import matrix_polynomial_roots
+from .polyroots import matrix_polynomial_roots, scaled_values
 
 __all__ = ["PolesByOrder", "plscf", "min_lines"]
 
@@ -333,10 +333,7 @@ def _poles_of(
         return poles, np.ones((1, poles.size), dtype=complex), roots
     # H = B A^-1 has the residue B v u^T / c at a pole, with A v = 0 and u^T A = 0: the reference
     # side of the residue, the participation factor, is the left null vector u of A(z)
-    a_of_z = np.zeros((z.size, n_ref, n_ref), dtype=complex)
-    for coefficient in alpha[::-1]:
-        a_of_z = a_of_z * z[:, None, None] + coefficient
-    u, _, _ = np.linalg.svd(a_of_z)
+    u, _, _ = np.linalg.svd(scaled_values(alpha, z))
     participation = u[:, :, -1].conj().T  # (n_ref, n_p)
     big = participation[np.argmax(np.abs(participation), axis=0), np.arange(z.size)]
     return poles, participation * (np.abs(big) / big)[None, :], roots

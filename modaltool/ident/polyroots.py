@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-__all__ = ["companion_eigenvalues", "matrix_polynomial_roots"]
+__all__ = ["companion_eigenvalues", "matrix_polynomial_roots", "scaled_values"]
 
 #: Companion sizes up to this are solved by LAPACK directly: there the eigenvalue problem is
 #: cheaper than the per-sweep overhead of the iteration.
@@ -121,6 +121,14 @@ class _Polynomial:
         self.forward = with_derivative(flat)
         self.reverse = with_derivative(flat[::-1])
 
+    def _sums(self, x: np.ndarray, reverse: bool) -> np.ndarray:
+        """``[A(x) | A'(x)]`` row-major, shape (n_x, 2 l^2); of the reversed polynomial if asked."""
+        powers = np.empty((x.size, self.n + 1), dtype=complex)
+        powers[:, 0] = 1.0
+        powers[:, 1:] = x[:, None]
+        powers = np.cumprod(powers, axis=1)  # x^0 .. x^n
+        return powers @ (self.reverse if reverse else self.forward)
+
     def newton_steps(self, z: np.ndarray) -> np.ndarray:
         """``det A(z) / (d/dz det A(z))`` at every ``z``, shape (n_z,).
 
@@ -134,11 +142,7 @@ class _Polynomial:
             if not part.any():
                 continue
             x = 1.0 / z[part] if reverse else z[part]
-            powers = np.empty((x.size, self.n + 1), dtype=complex)
-            powers[:, 0] = 1.0
-            powers[:, 1:] = x[:, None]
-            powers = np.cumprod(powers, axis=1)  # x^0 .. x^n
-            both = powers @ (self.reverse if reverse else self.forward)
+            both = self._sums(x, reverse)
             det, ddet = _det_and_slope(both[:, :ll], both[:, ll:], self.l)
             if reverse:
                 # det A(z) = z^(nl) det Q(w): d ln det A / dz = nl / z - w^2 (det Q)' / det Q
@@ -146,6 +150,33 @@ class _Polynomial:
             else:
                 steps[part] = det / ddet
         return steps
+
+    def scaled_values(self, z: np.ndarray) -> np.ndarray:
+        """``A(z)`` inside the unit disc, ``z^-n A(z)`` outside; shape (n_z, l, l)."""
+        ll = self.l * self.l
+        out = np.empty((z.size, ll), dtype=complex)
+        inside = np.abs(z) <= 1.0
+        out[inside] = self._sums(z[inside], False)[:, :ll]
+        out[~inside] = self._sums(1.0 / z[~inside], True)[:, :ll]
+        return out.reshape(-1, self.l, self.l)
+
+
+def scaled_values(coefficients: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``A(z)``, divided by ``z^n`` outside the unit disc: the same null vectors, no overflow.
+
+    Parameters
+    ----------
+    coefficients : ndarray of float, shape (n + 1, l, l)
+        ``alpha_0 .. alpha_n`` of ``A(z) = sum_j alpha_j z^j``, ``alpha_n = I``.
+    z : ndarray of complex, shape (n_z,)
+
+    Returns
+    -------
+    ndarray of complex, shape (n_z, l, l)
+        Summed without any power above 1 in modulus, so a root far outside the unit circle
+        (a strongly unstable computational pole) does not overflow to inf.
+    """
+    return _Polynomial(_check_coefficients(coefficients)).scaled_values(np.asarray(z, dtype=complex).reshape(-1))
 
 
 def _repulsion(z: np.ndarray, idx: np.ndarray) -> np.ndarray:
