@@ -9,6 +9,7 @@ the conventions (pressure in the ID lines, units, precision of each dataset).
 from __future__ import annotations
 
 import os
+import tempfile
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -494,9 +495,17 @@ def _write(path: str | os.PathLike, datasets: list[dict]) -> Path:
     """Write pyuff datasets to ``path`` atomically, each from a fresh copy (pyuff edits its input)."""
     import pyuff
 
-    with atomic_path(path) as tmp:
-        # A fresh temporary file in 'add' mode: 'overwrite' reopens the file and loses 58b data.
-        pyuff.UFF(str(tmp)).write_sets([dict(d) for d in datasets], mode="add")
+    with atomic_path(path) as tmp, tempfile.TemporaryDirectory(prefix=".uff-sets.", dir=tmp.parent) as scratch_dir:
+        scratch = Path(scratch_dir) / "set.uff"
+        with open(tmp, "ab") as out:
+            for d in datasets:
+                # One set per fresh scratch file, appended: pyuff re-reads the whole file after each
+                # set it writes (O(n^2) for n sets in one file). 'add' mode, because 'overwrite'
+                # reopens the file and loses 58b data.
+                scratch.touch()
+                pyuff.UFF(str(scratch)).write_sets([dict(d)], mode="add")
+                out.write(scratch.read_bytes())
+                scratch.unlink()
         if not any(d.get("binary") for d in datasets):
             _precise_abscissa(tmp, [d for d in datasets if d["type"] == 58])
     return Path(path)
