@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+
+import numpy as np
 import pytest
 from conftest import FIXTURES
 
@@ -66,9 +69,11 @@ def test_wrong_input_gives_one_line_and_exit_2(argv, match, files, workspace, ca
 def test_mobility_file_is_fitted_as_mobility(files, workspace, capsys):
     # an FRF in mobility where accelerance was expected is not an error: the type travels with the data
     assert main(["fit", str(files / "mobility.csv"), "--workspace", str(workspace), "--json"]) == 0
-    out = capsys.readouterr().out
+    result = json.loads(capsys.readouterr().out)
     assert '"frf_type": "mobility"' in (workspace / "conditions" / "0.6MPa" / "fit.json").read_text()
-    assert "1904" in out
+    # the same modes as from the accelerance: the noise-free fixture's 1904 Hz to 0.01 %
+    freqs = np.array([m["frequency_hz"] for m in result["modes"]])
+    assert np.min(np.abs(freqs / 1904.0 - 1)) < 1e-4
 
 
 def test_mac_for_a_pressure_the_workspace_lacks(workspace, capsys):

@@ -46,7 +46,7 @@ from typing import Callable, Sequence
 import numpy as np
 import scipy.linalg
 import scipy.linalg.blas
-import scipy.signal
+import scipy.fft
 from threadpoolctl import threadpool_limits
 
 from ..errors import DimensionError, IdentificationError, ParameterError
@@ -138,10 +138,16 @@ def _lag_sums(values: np.ndarray, theta: np.ndarray, max_lag: int) -> np.ndarray
     if np.allclose(step, step[0], rtol=1e-9, atol=0):
         delta = (theta[-1] - theta[0]) / (theta.size - 1)
         # sum_k c_k exp(j m k delta) for m = first + p is a chirp-z transform at z_p = a w^-p
-        a = np.exp(-1j * first * delta)
-        w = np.exp(1j * delta)
-        sums = scipy.signal.czt(values, m=lags.size, w=w, a=a, axis=-1)
-        return sums * np.exp(1j * lags * theta[0])
+        # sum_k c_k exp(j m k delta) for every lag m is a chirp-z transform, by Bluestein's
+        # identity m k = (m^2 + k^2 - (m - k)^2) / 2 one FFT convolution with the chirp
+        # exp(-j delta q^2 / 2) over q = m - k (scipy.fft only: scipy.signal costs 0.5-0.8 s to import)
+        n, k = theta.size, np.arange(theta.size)
+        size = scipy.fft.next_fast_len(n + lags.size - 1)
+        q = np.arange(first - (n - 1), max_lag + 1)
+        chirp = scipy.fft.fft(np.exp(-0.5j * delta * q.astype(float) ** 2), n=size)
+        spectrum = scipy.fft.fft(values * np.exp(0.5j * delta * k.astype(float) ** 2), n=size, axis=-1)
+        sums = scipy.fft.ifft(spectrum * chirp, axis=-1)[..., n - 1 : n - 1 + lags.size]
+        return sums * np.exp(0.5j * delta * lags.astype(float) ** 2 + 1j * lags * theta[0])
     # uneven axis: evaluate the basis directly (one matrix product, slower)
     return values @ np.exp(1j * np.outer(theta, lags))
 
