@@ -137,7 +137,6 @@ def _lag_sums(values: np.ndarray, theta: np.ndarray, max_lag: int) -> np.ndarray
     step = np.diff(theta)
     if np.allclose(step, step[0], rtol=1e-9, atol=0):
         delta = (theta[-1] - theta[0]) / (theta.size - 1)
-        # sum_k c_k exp(j m k delta) for m = first + p is a chirp-z transform at z_p = a w^-p
         # sum_k c_k exp(j m k delta) for every lag m is a chirp-z transform, by Bluestein's
         # identity m k = (m^2 + k^2 - (m - k)^2) / 2 one FFT convolution with the chirp
         # exp(-j delta q^2 / 2) over q = m - k (scipy.fft only: scipy.signal costs 0.5-0.8 s to import)
