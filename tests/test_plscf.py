@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from modaltool.errors import DimensionError, IdentificationError, ParameterError
 from modaltool.frf import DOF, FRFSet
@@ -101,6 +103,23 @@ class TestReducedNormalEquations:
         direct = c @ np.exp(1j * np.outer(theta, lags))
         fast = plscf_module._lag_sums(c, theta, 25)
         assert np.max(np.abs(fast - direct)) <= 1e-11 * np.max(np.abs(direct))
+
+    @settings(max_examples=40, deadline=None)
+    @given(
+        n_lines=st.integers(2, 3000), max_lag=st.integers(0, 120),
+        theta0=st.floats(0.0, 3.0), delta=st.floats(1e-5, 1e-2), seed=st.integers(0, 2**32 - 1),
+    )
+    def test_property_chirp_z_equals_direct_sums(self, n_lines, max_lag, theta0, delta, seed):
+        # any even axis theta_k = theta0 + k delta, any lag count (also more lags than lines)
+        rng = np.random.default_rng(seed)
+        theta = theta0 + delta * np.arange(n_lines)
+        c = rng.standard_normal((2, n_lines)) + 1j * rng.standard_normal((2, n_lines))
+        lags = np.arange(-max_lag, max_lag + 1)
+        direct = c @ np.exp(1j * np.outer(theta, lags))
+        fast = plscf_module._lag_sums(c, theta, max_lag)
+        assert fast.shape == direct.shape
+        # the sums are O(sqrt(n_lines)) for random data: compare against the data norm
+        assert np.max(np.abs(fast - direct)) <= 1e-11 * np.sqrt(n_lines) * np.abs(c).max() * 10
 
     def test_dependent_numerator_functions_are_skipped_not_failed(self):
         # a narrow band (3000-5200 Hz mapped to 0.58 pi..pi) makes Omega^j nearly dependent at
