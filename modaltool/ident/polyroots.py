@@ -129,20 +129,23 @@ class _Polynomial:
         powers = np.cumprod(powers, axis=1)  # x^0 .. x^n
         return powers @ (self.reverse if reverse else self.forward)
 
-    def newton_steps(self, z: np.ndarray) -> np.ndarray:
-        """``det A(z) / (d/dz det A(z))`` at every ``z``, shape (n_z,).
+    def _parts(self, z: np.ndarray):
+        """Yield ``(mask, reversed, x, [A | A'](x))`` for the points inside and outside the unit disc.
 
-        Inside the unit disc ``A`` and ``A'`` are summed directly; outside, the reversed
-        polynomial in ``w = 1 / z`` is summed instead, so that no power exceeds 1 in modulus.
+        Inside, ``A`` is summed in ``x = z``; outside, the reversed polynomial in ``x = 1 / z``,
+        so that no power exceeds 1 in modulus.
         """
-        steps = np.empty(z.shape, dtype=complex)
         inside = np.abs(z) <= 1.0
-        ll = self.l * self.l
         for part, reverse in ((inside, False), (~inside, True)):
-            if not part.any():
-                continue
-            x = 1.0 / z[part] if reverse else z[part]
-            both = self._sums(x, reverse)
+            if part.any():
+                x = 1.0 / z[part] if reverse else z[part]
+                yield part, reverse, x, self._sums(x, reverse)
+
+    def newton_steps(self, z: np.ndarray) -> np.ndarray:
+        """``det A(z) / (d/dz det A(z))`` at every ``z``, shape (n_z,)."""
+        steps = np.empty(z.shape, dtype=complex)
+        ll = self.l * self.l
+        for part, reverse, x, both in self._parts(z):
             det, ddet = _det_and_slope(both[:, :ll], both[:, ll:], self.l)
             if reverse:
                 # det A(z) = z^(nl) det Q(w): d ln det A / dz = nl / z - w^2 (det Q)' / det Q
@@ -155,9 +158,8 @@ class _Polynomial:
         """``A(z)`` inside the unit disc, ``z^-n A(z)`` outside; shape (n_z, l, l)."""
         ll = self.l * self.l
         out = np.empty((z.size, ll), dtype=complex)
-        inside = np.abs(z) <= 1.0
-        out[inside] = self._sums(z[inside], False)[:, :ll]
-        out[~inside] = self._sums(1.0 / z[~inside], True)[:, :ll]
+        for part, _, _, both in self._parts(z):
+            out[part] = both[:, :ll]
         return out.reshape(-1, self.l, self.l)
 
 
