@@ -282,21 +282,22 @@ def _reduced_normal_equations(h: np.ndarray, v: np.ndarray, theta: np.ndarray, n
     # R_o[i, j] = Re sum_k v_ok Omega_k^(j - i)  (one R for all outputs unless weights differ)
     r = _lag_sums(v.astype(complex), theta, n).real[:, lag]  # (1|n_out, n+1, n+1)
     chol, kept = _nested_cholesky(r)
+    shared = chol.shape[0] == 1  # one R for all outputs (unity or common weights)
     x = np.empty((n + 1, n_out, cols))
     per_line = np.zeros((h.shape[2], n_ref, n_ref), dtype=complex)
     for start in range(0, n_out, _OUTPUT_BLOCK):
         block = slice(start, min(start + _OUTPUT_BLOCK, n_out))
         b = block.stop - block.start
-        vb = v if v.shape[0] == 1 else v[block]
+        vb = v if shared else v[block]
         vh = vb[:, None, :] * h[block]
         # T[i nr + r, j nr + s] = Re sum_o sum_k v_ok conj(H_okr) H_oks Omega_k^(j - i): the
         # per-line (n_ref x n_ref) products are summed over outputs before any lag sum
         per_line += vh.transpose(2, 1, 0).conj() @ h[block].transpose(2, 0, 1)
         # S_o[i, j nr + r] = -Re sum_k v_ok H_okr Omega_k^(j - i)
         sb = -_lag_sums(vh, theta, n).real[:, :, lag]  # (b, nr, n+1, n+1)
-        sb = sb.transpose(0, 2, 3, 1).reshape(b, n + 1, cols)
-        sb = np.where((kept if chol.shape[0] == 1 else kept[block])[:, :, None], sb, 0.0)
-        if chol.shape[0] == 1:
+        sb = sb.transpose(0, 2, 3, 1).reshape(b, n + 1, cols)  # a fresh array: zeroed in place
+        sb[~np.broadcast_to(kept if shared else kept[block], (b, n + 1))] = 0.0
+        if shared:
             xb = scipy.linalg.solve_triangular(chol[0], sb.transpose(1, 0, 2).reshape(n + 1, -1), lower=True)
             x[:, block] = xb.reshape(n + 1, b, cols)
         else:
