@@ -271,8 +271,9 @@ class FRFSet:
                 f"band {low_hz}:{high_hz} Hz keeps {int(keep.sum())} lines of "
                 f"{self.frequency_hz[0]:g}-{self.frequency_hz[-1]:g} Hz; need at least 2"
             )
-        lines = np.flatnonzero(keep)  # contiguous on the increasing axis: slice, not fancy-index
-        return replace(self, frequency_hz=self.frequency_hz[keep], frf=self.frf[:, :, lines[0] : lines[-1] + 1])
+        lines = np.flatnonzero(keep)
+        band = slice(lines[0], lines[-1] + 1)  # contiguous on the increasing axis: slice, not fancy-index
+        return replace(self, frequency_hz=self.frequency_hz[band], frf=self.frf[:, :, band])
 
     def select(
         self,
