@@ -104,12 +104,10 @@ def cluster_stable_poles(diagram: StabilizationDiagram) -> tuple[np.ndarray, ...
     criteria = diagram.criteria
     stable = diagram.stable
     members: list[list[int]] = []
-    # Each cluster's frequencies and dampings kept sorted, so that its medians cost O(1) when it
-    # grows (np.median per growth dominated the clustering time).
+    # Each cluster's frequencies and dampings kept sorted, so that its medians cost O(1)
+    # (np.median per cluster growth dominated the clustering time).
     freq_sorted: list[list[float]] = []
     damp_sorted: list[list[float]] = []
-    freq_median: list[float] = []
-    damp_median: list[float] = []
     for order in diagram.orders:
         rows = np.flatnonzero((diagram.order == order) & stable)
         if rows.size == 0:
@@ -119,7 +117,7 @@ def cluster_stable_poles(diagram: StabilizationDiagram) -> tuple[np.ndarray, ...
             last = np.array([m[-1] for m in members])
             df, dz, vmac, distance = pole_distance(
                 diagram.frequency_hz[rows], diagram.damping_ratio[rows], diagram.participation[:, rows],
-                np.array(freq_median), np.array(damp_median),
+                np.array([_sorted_median(v) for v in freq_sorted]), np.array([_sorted_median(v) for v in damp_sorted]),
                 diagram.participation[:, last], criteria,
             )
             eligible = (df <= criteria.frequency_tol) & (dz <= criteria.damping_tol) & (vmac >= criteria.vector_mac_tol)
@@ -129,14 +127,11 @@ def cluster_stable_poles(diagram: StabilizationDiagram) -> tuple[np.ndarray, ...
                     members[c].append(int(rows[i]))
                     bisect.insort(freq_sorted[c], float(diagram.frequency_hz[rows[i]]))
                     bisect.insort(damp_sorted[c], float(diagram.damping_ratio[rows[i]]))
-                    freq_median[c], damp_median[c] = _sorted_median(freq_sorted[c]), _sorted_median(damp_sorted[c])
                     assigned[i] = True
         for row in rows[~assigned]:
             members.append([int(row)])
             freq_sorted.append([float(diagram.frequency_hz[row])])
             damp_sorted.append([float(diagram.damping_ratio[row])])
-            freq_median.append(freq_sorted[-1][0])
-            damp_median.append(damp_sorted[-1][0])
     return _merge_split_clusters(diagram, [np.array(m, dtype=int) for m in members])
 
 
