@@ -209,15 +209,12 @@ class TestPoles:
         for n in (8, 16):
             assert np.allclose(some.at_order(n)[0], every.at_order(n)[0], rtol=1e-12)
 
-    def test_warm_started_roots_equal_the_companion_eigenvalues(self, monkeypatch):
+    def test_warm_started_roots_equal_the_companion_eigenvalues(self, monkeypatch, count_fallbacks):
         # three references, 1 % noise, orders to 40 (companions up to 120 x 120): the iteration
         # of polyroots answers (LAPACK at most on a few orders) and agrees with LAPACK everywhere
         frf = drum_set(n_outputs=12, reference_deg=(0.0, 30.0, 75.0), noise=0.01, step_hz=2.0)
-        fallbacks = []
-        original = polyroots.companion_eigenvalues
-        monkeypatch.setattr(polyroots, "companion_eigenvalues", lambda a: fallbacks.append(len(a)) or original(a))
         fast = plscf(frf, 40, band_hz=(100.0, 5200.0))
-        iterated = [n for n in fast.orders if 3 * n > polyroots.DIRECT_SIZE and n + 1 not in fallbacks]
+        iterated = [n for n in fast.orders if 3 * n > polyroots.DIRECT_SIZE and (n + 1, 3, 3) not in count_fallbacks]
         assert len(iterated) >= 20
         monkeypatch.setattr(polyroots, "DIRECT_SIZE", 10**6)
         direct = plscf(frf, 40, band_hz=(100.0, 5200.0))

@@ -23,19 +23,6 @@ def matched_error(got, want):
     return float(np.max(cost[rows, cols] / np.maximum(np.abs(want[cols]), 1.0)))
 
 
-@pytest.fixture
-def count_fallbacks(monkeypatch):
-    calls = []
-    original = polyroots.companion_eigenvalues
-
-    def counting(a):
-        calls.append(a.shape)
-        return original(a)
-
-    monkeypatch.setattr(polyroots, "companion_eigenvalues", counting)
-    return calls
-
-
 class TestMatrixPolynomialRoots:
     def test_companion_eigenvalues_are_roots_of_the_determinant(self):
         a = monic(np.random.default_rng(0), 6, 2)
