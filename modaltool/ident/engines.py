@@ -49,7 +49,7 @@ from ..frf import FRFSet
 from ..modes import ModalModel, modal_from_poles
 from .lsfd import LSFDResult, evaluate, lsfd, mode_shapes
 from .plscf import plscf
-from .quality import FitQuality, fit_quality, mode_band_correlation, mpc, mpd_deg
+from .quality import FitQuality, mode_band_correlation, mpc, mpd_deg
 from .selection import SelectedPoles, select_at_order, select_automatic, select_near
 from .stabilization import StabilityCriteria, StabilizationDiagram, stabilization_diagram
 
@@ -342,17 +342,7 @@ def _sdypy_fit(data: FRFSet, measured: FRFSet, band: tuple[float, float], target
 
 def _sdypy_result(sub: FRFSet, poles, residues, lower_res, upper_res, residuals: bool) -> LSFDResult:
     low, up = (lower_res, upper_res) if residuals else (None, None)
-    synthesized = evaluate(sub.frequency_hz, poles, residues, low, up, sub.frf_type)
-    return LSFDResult(
-        frequency_hz=sub.frequency_hz,
-        poles=poles,
-        residues=residues,
-        lower_residuals=low,
-        upper_residuals=up,
-        synthesized=synthesized,
-        quality=fit_quality(sub.frf, synthesized),
-        frf_type=sub.frf_type,
-    )
+    return LSFDResult.of_fit(sub, poles, residues, low, up, evaluate(sub.frequency_hz, poles, residues, low, up, sub.frf_type))
 
 
 def fit_modes(frf: FRFSet, options: FitOptions | None = None, progress: Callable[[int, int], None] | None = None) -> FitResult:

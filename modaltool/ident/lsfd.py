@@ -74,6 +74,21 @@ class LSFDResult:
         """Per-FRF correlation, shape (n_outputs, n_references), 0..1."""
         return self.quality.correlation
 
+    @classmethod
+    def of_fit(cls, measured: FRFSet, poles: np.ndarray, residues: np.ndarray, lower_residuals: np.ndarray | None,
+               upper_residuals: np.ndarray | None, synthesized: np.ndarray) -> "LSFDResult":
+        """The result of a fit to ``measured`` (the band's lines), its quality computed against it."""
+        return cls(
+            frequency_hz=measured.frequency_hz,
+            poles=poles,
+            residues=residues,
+            lower_residuals=lower_residuals,
+            upper_residuals=upper_residuals,
+            synthesized=synthesized,
+            quality=fit_quality(measured.frf, synthesized),
+            frf_type=measured.frf_type,
+        )
+
 
 def _check_poles(poles: np.ndarray) -> np.ndarray:
     p = np.asarray(poles, dtype=complex).reshape(-1)
@@ -183,16 +198,7 @@ def lsfd(frf: FRFSet, poles: np.ndarray, band_hz: tuple[float, float] | None = N
     if residuals:
         lower = (x[2 * m] + 1j * x[2 * m + 1]).reshape(n_out, n_ref)
         upper = (x[2 * m + 2] + 1j * x[2 * m + 3]).reshape(n_out, n_ref)
-    return LSFDResult(
-        frequency_hz=f,
-        poles=p,
-        residues=residues,
-        lower_residuals=lower,
-        upper_residuals=upper,
-        synthesized=synthesized,
-        quality=fit_quality(data.frf, synthesized),
-        frf_type=data.frf_type,
-    )
+    return LSFDResult.of_fit(data, p, residues, lower, upper, synthesized)
 
 
 def evaluate(
